@@ -49,6 +49,9 @@ add_library(skyvis_core
   src/solve/small_cholesky.cpp
   src/solve/wls.cpp
   src/classify/svm.cpp
+  src/classify/svm_model_file.cpp
+  src/classify/features.cpp
+  src/classify/classifier.cpp
 )
 add_library(skyvis::core ALIAS skyvis_core)
 target_include_directories(skyvis_core PUBLIC

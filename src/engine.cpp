@@ -87,7 +87,9 @@ double tow_difference_s(double a, double b) {
 
 }  // namespace
 
-Engine::Engine(const EngineConfig& config) : config_(config), position_(config.position) {}
+Engine::Engine(const EngineConfig& config) : config_(config), position_(config.position) {
+  classify_.configure(config.classify);
+}
 
 void Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {
   sink_ = &sink;
@@ -268,12 +270,43 @@ void Engine::process_measurements(std::uint16_t week, double tow_s, Span<const M
 
 void Engine::emit_pending() {
   pending_ = false;
-  position_.process(ephemerides_, result_);
+  process_epoch();
   stats_.dropped_sky_satellites += result_.dropped_sky_satellites;
   stats_.dropped_solve_satellites += result_.solution.dropped_satellites;
   if (result_.solution.fix) ++stats_.epochs_with_fix;
   ++stats_.epochs;
   if (sink_ != nullptr) sink_->on_epoch(result_);
+}
+
+void Engine::process_epoch() {
+  position_.process(ephemerides_, result_);  // first fix: residuals and az/el for the features
+  if (result_.clock_reset) classify_.reset();
+  classify_.classify(result_);
+  const solve::PositionConfig& pc = position_.config();
+  if (pc.mode == SolverMode::WlsNe && classify_.config().method != classify::Method::None &&
+      result_.solution.fix) {
+    std::uint16_t excluded = 0;
+    std::uint8_t seen[8][64] = {};  // count satellites, not signals
+    for (std::size_t i = 0; i < result_.meas.size(); ++i) {
+      const Measurement& m = result_.meas[i];
+      include_[i] = m.label != static_cast<std::int8_t>(Label::Nlos);
+      if (!include_[i] && m.used && m.gnss_id < 8 && m.sv_id < 64 && !seen[m.gnss_id][m.sv_id]) {
+        seen[m.gnss_id][m.sv_id] = 1;
+        ++excluded;
+      }
+    }
+    if (excluded > 0) {
+      position_.process(ephemerides_, result_, include_);
+      if (result_.solution.fix) {
+        result_.solution.nlos_excluded = excluded;
+      } else {  // too few LOS satellites: keep the all-satellite fix and say so
+        position_.process(ephemerides_, result_);
+        result_.solution.nlos_kept = true;
+      }
+    }
+    result_.solution.mode = SolverMode::WlsNe;
+  }
+  classify_.label_satellites(result_, pc.solver.elevation_mask_deg);
 }
 
 }  // namespace skyvis

@@ -8,3 +8,8 @@ target_compile_options(skyvis_replay PRIVATE ${SKYVIS_WARNINGS})
 add_executable(skyvis_bench_epoch bench_epoch_main.cpp)
 target_link_libraries(skyvis_bench_epoch PRIVATE skyvis_core)
 target_compile_options(skyvis_bench_epoch PRIVATE ${SKYVIS_WARNINGS})
+
+# Times the LOS/NLOS stage on an epoch of N satellites and the SMO trainer on P points.
+add_executable(skyvis_bench_classify bench_classify_main.cpp)
+target_link_libraries(skyvis_bench_classify PRIVATE skyvis_core)
+target_compile_options(skyvis_bench_classify PRIVATE ${SKYVIS_WARNINGS})

@@ -115,7 +115,13 @@
 // Support vectors kept in an SvmModel (static memory: 256 x (8 + 2) x 4 B = 10 KiB); half the
 // training capacity, as overlapping classes at C ~ 1 keep 20-50 % of the points.
 #ifndef SKYVIS_MAX_SUPPORT_VECTORS
-#define SKYVIS_MAX_SUPPORT_VECTORS 256
+#define SKYVIS_MAX_SUPPORT_VECTORS 128
+#endif
+
+// Per-signal C/N0 thresholds of the C/N0 LOS/NLOS rule (classify/classifier.hpp) besides the
+// default: one per signal a receiver tracks (an F9 tracks ~12 signal types across four systems).
+#ifndef SKYVIS_MAX_CN0_THRESHOLDS
+#define SKYVIS_MAX_CN0_THRESHOLDS 16
 #endif
 
 namespace skyvis {
@@ -140,6 +146,7 @@ constexpr std::size_t kMaxSolveSatellites = SKYVIS_MAX_SOLVE_SATELLITES;
 constexpr std::size_t kMaxSvmPoints = SKYVIS_MAX_SVM_POINTS;
 constexpr std::size_t kMaxSvmFeatures = SKYVIS_MAX_SVM_FEATURES;
 constexpr std::size_t kMaxSupportVectors = SKYVIS_MAX_SUPPORT_VECTORS;
+constexpr std::size_t kMaxCn0Thresholds = SKYVIS_MAX_CN0_THRESHOLDS;
 
 static_assert(kMaxUbxPayload >= 100, "payload buffer must hold at least NAV-PVT (92 bytes)");
 static_assert(kMaxUbxPayload <= 65535, "UBX length field is 16 bits");

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "skyvis/classify/classifier.hpp"
 #include "skyvis/engine_stats.hpp"
 #include "skyvis/epoch_result.hpp"
 #include "skyvis/nav/ephemeris_store.hpp"
@@ -38,6 +39,8 @@ struct EngineConfig {
   double epoch_match_tolerance_s = 0.05;
   /// Satellite states, corrections and the LS/WLS solve of every epoch.
   solve::PositionConfig position;
+  /// LOS/NLOS classification (stage 3); mode WlsNe leaves the NLOS satellites out of the fix.
+  classify::ClassifyConfig classify;
 };
 
 class Engine : private ubx::FrameHandler {
@@ -67,6 +70,13 @@ class Engine : private ubx::FrameHandler {
   /// Changes the positioning settings between epochs.
   void set_position_config(const solve::PositionConfig& config) { position_.configure(config); }
   const solve::PositionConfig& position_config() const { return position_.config(); }
+  /// Changes the classification settings between epochs.
+  void set_classify_config(const classify::ClassifyConfig& config) { classify_.configure(config); }
+  const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
+  /// Installs the SVM of Method::Svm (see ClassifyStage::set_svm_model).
+  [[nodiscard]] Status set_svm_model(const classify::SvmModelFile& file, classify::SvmParseError& why) {
+    return classify_.set_svm_model(file, why);
+  }
   /// Optional extra observer of SFRBX subframes (not owned; nullptr to detach). The engine's
   /// own navigation decoders see every subframe regardless.
   void set_subframe_sink(SubframeSink* sink) { subframe_sink_ = sink; }
@@ -81,6 +91,8 @@ class Engine : private ubx::FrameHandler {
   bool matches_pending(std::uint32_t iTOW_ms) const;
   void attach_receiver_fix();
   void emit_pending();
+  /// Stages 2–3 and 7: first fix, classification, the final fix of WLS-NE, satellite labels.
+  void process_epoch();
 
   EngineConfig config_;
   ubx::Framer framer_;
@@ -90,6 +102,8 @@ class Engine : private ubx::FrameHandler {
   nav::EphemerisStore ephemerides_;
   nav::NavDecoder nav_decoder_{ephemerides_};
   solve::PositionStage position_;
+  classify::ClassifyStage classify_;
+  bool include_[kMaxMeasurements] = {};  ///< WLS-NE: measurement used in the final solve
 
   // Scratch for the decoders: one of each message, reused.
   ubx::RxmRawx rawx_;

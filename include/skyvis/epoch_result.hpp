@@ -36,6 +36,9 @@ struct Measurement {
   float elevation_deg = kUnset;
   float residual_m = kUnset;     ///< pseudorange residual of the solution
   float weight = kUnset;         ///< weight in the solution
+  float residual_norm = kUnset;  ///< LOS/NLOS feature (classify/features.hpp)
+  float pr_rate_consistency_m_s = kUnset;  ///< LOS/NLOS feature (classify/features.hpp)
+  float nlos_score = kUnset;     ///< classifier score of the satellite, > 0 means NLOS
   std::uint8_t gnss_id = 0;      ///< ubx::GnssId
   std::uint8_t sv_id = 0;
   std::uint8_t sig_id = 0;
@@ -58,6 +61,7 @@ struct SatelliteRow {
   float cn0_dbhz = kUnset;       ///< of the primary signal; NaN when not tracked
   float residual_m = kUnset;     ///< of the primary signal in the solution
   float weight = kUnset;
+  float nlos_score = kUnset;     ///< classifier score, > 0 means NLOS (NaN when not classified)
   std::int16_t meas_index = -1;  ///< row of the primary signal in EpochResult::meas, or -1
   std::uint8_t gnss_id = 0;
   std::uint8_t sv_id = 0;

@@ -32,6 +32,7 @@ const char* clock_system_name(std::uint8_t index);
 enum class SolverMode : std::uint8_t {
   Ls = 0,   ///< equal weights
   Wls = 1,  ///< elevation or C/N0-elevation weights
+  WlsNe = 2,  ///< WLS without the measurements classified NLOS (paper 003 "WLS-NE")
 };
 
 struct Solution {
@@ -54,6 +55,14 @@ struct Solution {
   bool raim_passed = false;  ///< the final set passed it
   std::uint8_t raim_excluded = 0;
   std::uint8_t iterations = 0;  ///< Gauss–Newton steps of all passes
+  /// WLS-NE: satellites classified NLOS and left out of the final solve.
+  std::uint16_t nlos_excluded = 0;
+  /// WLS-NE: without the NLOS satellites no fix was possible (too few, or singular geometry),
+  /// so this solution keeps them; nlos_excluded is then 0.
+  bool nlos_kept = false;
+  /// No fix, but the satellites' az/el come from a single-clock position of four or more
+  /// satellites without mask or RAIM (geometry for the classifier and skymask only).
+  bool approximate_position = false;
 };
 
 }  // namespace skyvis

@@ -5,6 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <string>
+#include <tuple>
 #include <memory>
 #include <vector>
 
@@ -19,9 +21,9 @@ namespace skyvis::bindings {
 void register_dtypes() {
   PYBIND11_NUMPY_DTYPE(Measurement, pseudorange_m, carrier_phase_cyc, doppler_hz, cn0_dbhz, locktime_s,
                        pr_std_m, cp_std_cyc, do_std_hz, azimuth_deg, elevation_deg, residual_m, weight,
-                       gnss_id, sv_id, sig_id, freq_id, pr_valid, cp_valid, half_cyc, sub_half_cyc, label,
+                       residual_norm, pr_rate_consistency_m_s, nlos_score, gnss_id, sv_id, sig_id, freq_id, pr_valid, cp_valid, half_cyc, sub_half_cyc, label,
                        used, tracked);
-  PYBIND11_NUMPY_DTYPE(SatelliteRow, azimuth_deg, elevation_deg, cn0_dbhz, residual_m, weight, meas_index,
+  PYBIND11_NUMPY_DTYPE(SatelliteRow, azimuth_deg, elevation_deg, cn0_dbhz, residual_m, weight, nlos_score, meas_index,
                        gnss_id, sv_id, label, tracked, used, has_ephemeris);
   PYBIND11_NUMPY_DTYPE(nav::SatellitePrediction, pos_m, vel_m_s, range_m, range_rate_m_s, clock_bias_s,
                        clock_drift_s_s, azimuth_deg, elevation_deg, iono_m, iono_ref_freq_hz, tropo_m,
@@ -119,7 +121,10 @@ py::dict solution_dict(const Solution& s) {
   d["fix"] = s.fix;
   d["status"] = static_cast<int>(s.status);
   d["reason"] = s.fix ? py::object(py::none()) : py::object(py::str(fix_status_text(s.status)));
-  d["mode"] = s.mode == SolverMode::Ls ? "ls" : "wls";
+  d["mode"] = s.mode == SolverMode::Ls ? "ls" : s.mode == SolverMode::WlsNe ? "wls-ne" : "wls";
+  d["nlos_excluded"] = s.nlos_excluded;
+  d["nlos_kept"] = s.nlos_kept;
+  d["approximate_position"] = s.approximate_position;
   d["lat_deg"] = s.lat_deg;
   d["lon_deg"] = s.lon_deg;
   d["height_m"] = s.height_m;
@@ -188,11 +193,22 @@ void bind_engine(py::module_& m) {
   py::class_<Engine>(m, "Engine")
       .def(py::init([](bool enabled, int mode, int weighting, double elevation_mask_deg, int systems,
                        bool raim, double raim_alpha, int max_exclusions, bool ionosphere,
-                       bool troposphere) {
+                       bool troposphere, int classifier, float cn0_threshold,
+                       const std::vector<std::tuple<int, int, float>>& cn0_thresholds) {
              EngineConfig c;
+             if (cn0_thresholds.size() > kMaxCn0Thresholds)
+               throw py::value_error("more per-signal C/N0 thresholds than SKYVIS_MAX_CN0_THRESHOLDS");
+             c.classify.method = static_cast<classify::Method>(classifier);
+             c.classify.cn0_threshold_dbhz = cn0_threshold;
+             for (const auto& [g, sig, thr] : cn0_thresholds) {
+               classify::Cn0Threshold& t = c.classify.per_signal[c.classify.per_signal_count++];
+               t.gnss_id = static_cast<std::uint8_t>(g);
+               t.sig_id = static_cast<std::uint8_t>(sig);
+               t.threshold_dbhz = thr;
+             }
              solve::PositionConfig& p = c.position;
              p.enabled = enabled;
-             p.mode = mode == 0 ? SolverMode::Ls : SolverMode::Wls;
+             p.mode = static_cast<SolverMode>(mode);
              p.solver.weighting = weighting == 0 ? solve::Weighting::Elevation : solve::Weighting::Cn0Elevation;
              p.solver.elevation_mask_deg = elevation_mask_deg;
              p.systems = static_cast<std::uint8_t>(systems);
@@ -206,7 +222,22 @@ void bind_engine(py::module_& m) {
            py::arg("enabled") = true, py::arg("mode") = 1, py::arg("weighting") = 1,
            py::arg("elevation_mask_deg") = 10.0, py::arg("systems") = solve::kAllSystems,
            py::arg("raim") = true, py::arg("raim_alpha") = 1e-3, py::arg("max_exclusions") = 2,
-           py::arg("ionosphere") = true, py::arg("troposphere") = true)
+           py::arg("ionosphere") = true, py::arg("troposphere") = true, py::arg("classifier") = 1,
+           py::arg("cn0_threshold") = 35.0f,
+           py::arg("cn0_thresholds") = std::vector<std::tuple<int, int, float>>{})
+      .def(
+          "set_svm_model",
+          [](Engine& self, const std::string& text) {
+            auto file = std::make_unique<classify::SvmModelFile>();
+            classify::SvmParseError why;
+            Status st = classify::parse_svm_model(text.data(), text.size(), *file, why);
+            if (st == Status::Ok) st = self.set_svm_model(*file, why);
+            if (st != Status::Ok) {
+              const std::string where = why.line > 0 ? "line " + std::to_string(why.line) + ": " : "";
+              throw py::value_error(where + why.message);
+            }
+          },
+          py::arg("text"), "Install the SVM model (text of a skyvis-svm file); ValueError says what is wrong.")
       .def(
           "process_measurements",
           [](Engine& self, std::uint16_t week, double tow, py::array_t<Measurement, py::array::c_style> rows) {

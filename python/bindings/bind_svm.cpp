@@ -8,7 +8,9 @@
 #include <string>
 
 #include "dtypes.hpp"
+#include "skyvis/classify/features.hpp"
 #include "skyvis/classify/svm.hpp"
+#include "skyvis/classify/svm_model_file.hpp"
 
 namespace skyvis::bindings {
 
@@ -39,7 +41,7 @@ py::dict svm_fit(const FloatRows& X, const py::array_t<std::int8_t, py::array::c
   for (py::ssize_t s = 0; s < n_sv; ++s) {
     for (int k = 0; k < d; ++k) sv_w(s, k) = model->support_vectors[s][k];
     coef.mutable_data()[s] = model->dual_coef[s];
-    index.mutable_data()[s] = model->support_index[s];
+    index.mutable_data()[s] = trainer->support_index(static_cast<int>(s));
   }
   py::array_t<float> mean(d), sd(d);
   for (int k = 0; k < d; ++k) {
@@ -92,6 +94,45 @@ py::array_t<float> svm_decision(const FloatRows& scale_mean, const FloatRows& sc
   return out;
 }
 
+/// Parses a model file's text with the engine's own parser (one format, one reader).
+py::dict svm_parse(const std::string& text) {
+  auto file = std::make_unique<classify::SvmModelFile>();
+  classify::SvmParseError why;
+  const Status st = classify::parse_svm_model(text.data(), text.size(), *file, why);
+  if (st != Status::Ok) {
+    const std::string where = why.line > 0 ? "line " + std::to_string(why.line) + ": " : "";
+    throw py::value_error(where + why.message);
+  }
+  const classify::SvmModel& m = file->model;
+  const int d = m.n_features;
+  const auto n_sv = static_cast<py::ssize_t>(m.n_sv);
+  py::list names;
+  for (int k = 0; k < d; ++k) names.append(py::str(file->feature_names[k]));
+  py::array_t<float> sv({n_sv, static_cast<py::ssize_t>(d)});
+  py::array_t<float> coef(n_sv);
+  auto sv_w = sv.mutable_unchecked<2>();
+  for (py::ssize_t s = 0; s < n_sv; ++s) {
+    for (int k = 0; k < d; ++k) sv_w(s, k) = m.support_vectors[s][k];
+    coef.mutable_data()[s] = m.dual_coef[s];
+  }
+  py::array_t<float> mean(d), sd(d);
+  for (int k = 0; k < d; ++k) {
+    mean.mutable_data()[k] = m.scale_mean[k];
+    sd.mutable_data()[k] = m.scale_std[k];
+  }
+  py::dict out;
+  out["features"] = names;
+  out["classes"] = py::make_tuple(py::str(file->class_names[0]), py::str(file->class_names[1]));
+  out["C"] = file->C;
+  out["gamma"] = m.gamma;
+  out["bias"] = m.bias;
+  out["scale_mean"] = mean;
+  out["scale_std"] = sd;
+  out["support_vectors"] = sv;
+  out["dual_coef"] = coef;
+  return out;
+}
+
 }  // namespace
 
 void bind_svm(py::module_& m) {
@@ -101,6 +142,12 @@ void bind_svm(py::module_& m) {
   m.def("svm_decision", &svm_decision, py::arg("scale_mean"), py::arg("scale_std"), py::arg("gamma"),
         py::arg("bias"), py::arg("support_vectors"), py::arg("dual_coef"), py::arg("X"),
         "Decision values of the rows of X (raw features) under the given model.");
+  m.def("svm_parse", &svm_parse, py::arg("text"),
+        "Parse the text of a skyvis-svm model file (ValueError with the line on a malformed file).");
+  py::list features;
+  for (std::size_t i = 0; i < classify::kNumFeatures; ++i)
+    features.append(py::str(classify::feature_name(static_cast<classify::Feature>(i))));
+  m.attr("CLASSIFIER_FEATURES") = features;
   m.attr("MAX_SVM_POINTS") = kMaxSvmPoints;
   m.attr("MAX_SVM_FEATURES") = kMaxSvmFeatures;
   m.attr("MAX_SUPPORT_VECTORS") = kMaxSupportVectors;

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -22,8 +23,12 @@ PREDICTION_DTYPE = _core.prediction_dtype()
 
 #: u-blox gnssId of each RINEX system letter accepted by ``systems=``.
 SYSTEM_LETTERS = {"G": 0, "E": 2, "C": 3, "J": 5, "R": 6}
-MODES = ("ls", "wls")
+MODES = ("ls", "wls", "wls-ne")
 WEIGHTINGS = ("elevation", "cn0-elevation")
+#: LOS/NLOS classifiers (C++ classify::Method order).
+CLASSIFIERS = ("none", "cn0", "svm")
+#: The SVM model shipped with the package (trained by tools/train_classifier.py).
+DEFAULT_SVM_MODEL = Path(__file__).with_name("data") / "los_nlos_svm.txt"
 
 
 def systems_mask(systems: str) -> int:
@@ -107,11 +112,28 @@ class Engine:
         ionosphere: bool = True,
         troposphere: bool = True,
         positioning: bool = True,
+        classifier: str = "cn0",
+        cn0_threshold: float = 35.0,
+        cn0_thresholds: Optional[dict] = None,
+        svm_model: Any = None,
     ) -> None:
-        """Positioning options (the C++ PositionConfig): ``mode`` "ls" (equal weights) or "wls";
-        ``weighting`` "elevation" (RTKLIB model) or "cn0-elevation" (Realini & Reguzzoni);
-        ``systems`` RINEX letters of the constellations to use; RAIM false-alarm probability
-        ``raim_alpha`` (1e-2, 1e-3 or 1e-4) and at most ``max_exclusions`` exclusions."""
+        """Positioning options (the C++ PositionConfig): ``mode`` "ls" (equal weights), "wls" or
+        "wls-ne" (WLS without the satellites classified NLOS; the fix keeps them when too few
+        would remain and says so in ``solution["nlos_kept"]``); ``weighting`` "elevation"
+        (RTKLIB model) or "cn0-elevation" (Realini & Reguzzoni); ``systems`` RINEX letters of
+        the constellations to use; RAIM false-alarm probability ``raim_alpha`` (1e-2, 1e-3 or
+        1e-4) and at most ``max_exclusions`` exclusions.
+
+        LOS/NLOS classification: ``classifier`` "cn0" (NLOS below ``cn0_threshold`` dB-Hz, per
+        signal from ``cn0_thresholds`` {(gnssId, sigId): dB-Hz}), "svm" (``svm_model``: a model
+        file path or a fitted :class:`skyvis.svm.SVC`; default the packaged model) or "none"."""
+        if classifier not in CLASSIFIERS:
+            raise ValueError(f"classifier must be one of {', '.join(CLASSIFIERS)}, not {classifier!r}")
+        if mode == "wls-ne" and classifier == "none":
+            raise ValueError("mode wls-ne excludes NLOS satellites: it needs a classifier (cn0 or svm)")
+        if not (np.isfinite(cn0_threshold) and 0.0 <= cn0_threshold <= 100.0):
+            raise ValueError(f"C/N0 threshold must be in [0, 100] dB-Hz, not {cn0_threshold}")
+        per_signal = [(int(g), int(sig), float(t)) for (g, sig), t in (cn0_thresholds or {}).items()]
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
         if weighting not in WEIGHTINGS:
@@ -130,7 +152,30 @@ class Engine:
             enabled=positioning, mode=MODES.index(mode), weighting=WEIGHTINGS.index(weighting),
             elevation_mask_deg=float(elevation_mask_deg), systems=systems_mask(systems), raim=raim,
             raim_alpha=float(raim_alpha), max_exclusions=int(max_exclusions),
-            ionosphere=ionosphere, troposphere=troposphere)
+            ionosphere=ionosphere, troposphere=troposphere, classifier=CLASSIFIERS.index(classifier),
+            cn0_threshold=float(cn0_threshold), cn0_thresholds=per_signal)
+        self.options.update(classifier=classifier, cn0_threshold=cn0_threshold)
+        if classifier == "svm":
+            self.set_svm_model(DEFAULT_SVM_MODEL if svm_model is None else svm_model)
+
+    def set_svm_model(self, model: Any) -> None:
+        """Install the SVM of ``classifier="svm"``: a model file path or a fitted SVC. Raises
+        ValueError (saying which file and line) when it is not a usable LOS/NLOS model."""
+        from skyvis.svm import SVC
+
+        if isinstance(model, SVC):
+            text, where = model.to_text(), "model"
+        else:
+            where = os.fspath(model)
+            try:
+                text = Path(where).read_text()
+            except (OSError, UnicodeDecodeError) as e:
+                raise ValueError(f"{where}: cannot read the SVM model: {getattr(e, 'strerror', None) or e}") from None
+        try:
+            self._core.set_svm_model(text)
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        self.options["svm_model"] = where
 
     def feed(self, data: Any) -> list[EpochResult]:
         """Feed bytes (bytes, bytearray, memoryview, uint8 numpy array); returns completed epochs."""

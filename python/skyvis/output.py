@@ -49,7 +49,10 @@ def measurement_records(epoch: EpochResult) -> list[dict]:
                 "el": _num(m["elevation_deg"], 2),
                 "res": _num(m["residual_m"], 3),
                 "w": _num(m["weight"], 4),
+                "res_norm": _num(m["residual_norm"], 3),
+                "rate_cons": _num(m["pr_rate_consistency_m_s"], 3),
                 "label": _LABELS.get(int(m["label"])),
+                "score": _num(m["nlos_score"], 3),
                 "used": bool(m["used"]),
             }
         )
@@ -78,6 +81,7 @@ def satellite_records(epoch: EpochResult) -> list[dict]:
                 "tracked": bool(s["tracked"]),
                 "ephemeris": bool(s["has_ephemeris"]),
                 "label": _LABELS.get(int(s["label"])),
+                "score": _num(s["nlos_score"], 3),
             }
         )
     return out
@@ -97,6 +101,9 @@ def solution_fields(epoch: EpochResult) -> dict:
         "ecef": [round(v, 3) for v in s["ecef_m"]] if fix else None,
         "clock_bias_m": {k: round(v, 3) for k, v in s["clock_bias_m"].items()} if fix else None,
         "nsat_used": int(s["nsat_used"]),
+        "nlos_excluded": int(s["nlos_excluded"]),
+        "nlos_kept": bool(s["nlos_kept"]),
+        "approx_position": bool(s["approximate_position"]),
         "pdop": _num(s["pdop"], 2) if fix else None,
         "hdop": _num(s["hdop"], 2) if fix else None,
         "vdop": _num(s["vdop"], 2) if fix else None,
@@ -140,10 +147,12 @@ class JsonLinesWriter:
 
 CSV_EPOCH_FIELDS = ["week", "tow", "time_utc", "fix", "reason", "lat", "lon", "height", "nsat_used", "pdop",
                     "rx_lat", "rx_lon", "rx_height"]
-CSV_SAT_FIELDS = ["gnss", "sv", "sig", "az", "el", "cn0", "res", "w", "used", "tracked", "ephemeris", "label"]
+CSV_SAT_FIELDS = ["gnss", "sv", "sig", "az", "el", "cn0", "res", "w", "used", "tracked", "ephemeris", "label",
+                  "score"]
 CSV_MEAS_FIELDS = [
     "gnss", "sv", "sig", "freq_id", "pr", "cp", "doppler", "cn0", "lock_s", "pr_std", "cp_std",
-    "do_std", "pr_valid", "cp_valid", "half_cyc", "az", "el", "res", "w", "label", "used",
+    "do_std", "pr_valid", "cp_valid", "half_cyc", "az", "el", "res", "w", "res_norm", "rate_cons", "label",
+    "score", "used",
 ]
 
 

@@ -4,7 +4,7 @@
     from skyvis.svm import SVC
     clf = SVC(C=1.0, gamma="scale").fit(X, y)       # X: (n, d) features, y: any two labels
     clf.predict(X_new); clf.decision_function(X_new)
-    clf.save("los_svm.json"); clf = SVC.load("los_svm.json")
+    clf.save("los_svm.txt"); clf = SVC.load("los_svm.txt")
 
 Standardisation: with ``standardize=True`` (default) every feature is centred and divided by its
 population standard deviation (as sklearn's ``StandardScaler``) before the kernel, and
@@ -15,10 +15,15 @@ the solvers' stopping tolerance (``tol``, 1e-3 in both).
 
 The decision is positive for ``classes_[1]`` (sklearn's convention). Capacities are compile-time
 (``skyvis._core.MAX_SVM_POINTS``, ``MAX_SVM_FEATURES``, ``MAX_SUPPORT_VECTORS``).
+
+Files are the engine's model format (``skyvis-svm 1``, include/skyvis/classify/svm_model_file.hpp),
+read back by the engine's own C++ parser, so a model saved here is what ``skyvis-stream
+--classifier svm --svm-model FILE`` runs. For the engine, ``feature_names`` (``fit(...,
+feature_names=[...])``) must be names of ``skyvis._core.CLASSIFIER_FEATURES`` and the classes
+"LOS" and "NLOS".
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +31,7 @@ import numpy as np
 
 from skyvis import _core
 
-_FORMAT = "skyvis-svm-1"
+_HEADER = "skyvis-svm 1"
 
 
 class SVC:
@@ -47,7 +52,9 @@ class SVC:
         self.max_iter = max_iter
 
     # ---- training -------------------------------------------------------------------------
-    def fit(self, X: Any, y: Any) -> SVC:
+    def fit(self, X: Any, y: Any, feature_names: Any = None) -> SVC:
+        """Train on rows X with labels y; ``feature_names`` (one token per column) are saved
+        with the model."""
         X = _as_rows(X, "X")
         y = np.asarray(y)
         if y.ndim != 1 or y.shape[0] != X.shape[0]:
@@ -73,6 +80,11 @@ class SVC:
                     f"more support vectors than SKYVIS_MAX_SUPPORT_VECTORS = {_core.MAX_SUPPORT_VECTORS}"
                     " (try a larger C, fewer or cleaner training points)") from e
             raise
+        if feature_names is not None:
+            names = [str(f) for f in feature_names]
+            if len(names) != d or any(not f or any(c.isspace() for c in f) for f in names):
+                raise ValueError(f"feature_names must be {d} names without spaces, got {feature_names!r}")
+            self.feature_names_in_ = np.asarray(names, dtype=object)
         self.classes_ = classes
         self.n_features_in_ = d
         self._gamma = float(m["gamma"])
@@ -133,40 +145,71 @@ class SVC:
             raise ValueError("this SVC is not fitted yet: call fit(X, y) or SVC.load(path)")
 
     # ---- persistence ----------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
+    def to_text(self) -> str:
+        """The model in the engine's text format."""
         self._check_fitted()
-        doc = {
-            "format": _FORMAT,
-            "C": float(self.C),
-            "standardize": bool(self.standardize),
-            "classes": self.classes_.tolist(),
-            "n_features": int(self.n_features_in_),
-            "gamma": self._gamma,
-            "bias": float(self.intercept_[0]),
-            "scale_mean": self.scale_mean_.tolist(),
-            "scale_std": self.scale_std_.tolist(),
-            "support_vectors": self._sv_std.tolist(),
-            "dual_coef": self.dual_coef_[0].tolist(),
-            "support": self.support_.tolist(),
-        }
-        Path(path).write_text(json.dumps(doc, indent=1))
+        names = getattr(self, "feature_names_in_", None)
+        if names is None:
+            names = [f"x{k}" for k in range(self.n_features_in_)]
+        classes = [str(c) for c in self.classes_]
+        if any(not c or any(ch.isspace() for ch in c) for c in classes):
+            raise ValueError(f"class labels must be tokens without spaces to be saved, got {classes!r}")
+
+        def row(v) -> str:
+            return " ".join(repr(float(x)) for x in v)
+
+        lines = [_HEADER,
+                 f"features {' '.join(str(n) for n in names)}",
+                 f"classes {' '.join(classes)}",
+                 f"C {float(self.C)!r}",
+                 f"gamma {self._gamma!r}",
+                 f"bias {float(self.intercept_[0])!r}",
+                 f"scale_mean {row(self.scale_mean_)}",
+                 f"scale_std {row(self.scale_std_)}",
+                 f"support_vectors {self.dual_coef_.shape[1]}"]
+        lines += [row([c, *z]) for c, z in zip(self.dual_coef_[0], self._sv_std)]
+        return "\n".join(lines) + "\n"
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(self.to_text())
 
     @classmethod
     def load(cls, path: str | Path) -> SVC:
-        doc = json.loads(Path(path).read_text())
-        if doc.get("format") != _FORMAT:
-            raise ValueError(f"{path}: not a skyvis SVM model (format {doc.get('format')!r})")
-        clf = cls(C=doc["C"], gamma=doc["gamma"], standardize=doc["standardize"])
-        clf.classes_ = np.asarray(doc["classes"])
-        clf.n_features_in_ = int(doc["n_features"])
+        """Reads a model file; ValueError (with the file and line) when it is not one."""
+        try:
+            text = Path(path).read_text()
+        except (OSError, UnicodeDecodeError) as e:
+            raise ValueError(f"{path}: cannot read the model: {e}") from e
+        try:
+            return cls.from_text(text)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from e
+
+    @classmethod
+    def from_text(cls, text: str) -> SVC:
+        doc = _core.svm_parse(text)
+        clf = cls(C=float(doc["C"]) or 1.0, gamma=float(doc["gamma"]))
+        labels = list(doc["classes"])
+        clf.classes_ = np.asarray([int(c) for c in labels]) if all(_is_int(c) for c in labels) else np.asarray(labels)
+        clf.feature_names_in_ = np.asarray(doc["features"], dtype=object)
+        clf.n_features_in_ = len(doc["features"])
         clf._gamma = float(doc["gamma"])
         clf.intercept_ = np.array([doc["bias"]], np.float32)
         clf.scale_mean_ = np.asarray(doc["scale_mean"], np.float32)
         clf.scale_std_ = np.asarray(doc["scale_std"], np.float32)
+        clf.standardize = bool(np.any(clf.scale_mean_ != 0) or np.any(clf.scale_std_ != 1))
         clf._sv_std = np.asarray(doc["support_vectors"], np.float32).reshape(-1, clf.n_features_in_)
         clf.dual_coef_ = np.asarray(doc["dual_coef"], np.float32)[None, :]
-        clf.support_ = np.asarray(doc["support"], np.int32)
+        clf.support_ = np.full(clf.dual_coef_.shape[1], -1, np.int32)  # training rows are not stored
         return clf
+
+
+def _is_int(s: str) -> bool:
+    try:
+        int(s)
+        return True
+    except ValueError:
+        return False
 
 
 def _as_rows(X: Any, name: str) -> np.ndarray:

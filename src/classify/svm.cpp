@@ -20,12 +20,24 @@ double rbf(const float* a, const float* b, int d, double gamma) {
 }  // namespace
 
 float decision(const SvmModel& model, const float* x) {
+  // Single precision: the model is float and a receiver FPU is single precision.
   float z[kMaxSvmFeatures];
-  for (int k = 0; k < model.n_features; ++k) z[k] = (x[k] - model.scale_mean[k]) / model.scale_std[k];
-  double f = model.bias;
-  for (int i = 0; i < model.n_sv; ++i)
-    f += model.dual_coef[i] * rbf(model.support_vectors[i], z, model.n_features, model.gamma);
-  return static_cast<float>(f);
+  const int d = model.n_features;
+  const int n = model.n_sv;
+  for (int k = 0; k < d; ++k) z[k] = (x[k] - model.scale_mean[k]) / model.scale_std[k];
+  float arg[kMaxSupportVectors];
+  for (int i = 0; i < n; ++i) {
+    const float* s = model.support_vectors[i];
+    float d2 = 0.0f;
+    for (int k = 0; k < d; ++k) {
+      const float t = s[k] - z[k];
+      d2 += t * t;
+    }
+    arg[i] = -model.gamma * d2;
+  }
+  float f = model.bias;
+  for (int i = 0; i < n; ++i) f += model.dual_coef[i] * std::exp(arg[i]);
+  return f;
 }
 
 int predict(const SvmModel& model, const float* x) { return decision(model, x) > 0.0f ? 1 : -1; }
@@ -175,7 +187,7 @@ Status SmoTrainer::train(const float* X, const std::int8_t* y, int n, int d, flo
     }
     for (int k = 0; k < d; ++k) out.support_vectors[n_sv][k] = x_[t][k];
     out.dual_coef[n_sv] = static_cast<float>(alpha_[t] * y_[t]);
-    out.support_index[n_sv] = t;
+    support_index_[n_sv] = t;
     ++n_sv;
   }
   out.n_sv = n_sv;

@@ -350,7 +350,15 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     }
   }
 
-  // Az/el at the solution, else at the last known position.
+  // No fix but four satellites or more: a single-clock position without mask or RAIM, only to
+  // give the satellite table and the classifier its geometry (not reported as a fix).
+  if (precheck == FixStatus::Ok && !sol.fix && candidates_.size() >= 4 && !known &&
+      approximate_position(ephemerides, epoch, x)) {
+    known = true;
+    sol.approximate_position = true;
+  }
+
+  // Az/el at the solution, else at the last known (or approximate) position.
   const double* rx = sol.fix ? sol.ecef_m : (known ? x : nullptr);
   write_measurements(epoch, rx);
   if (rx != nullptr) {
@@ -365,6 +373,31 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     }
     list_sky(ephemerides, epoch, rx, clock_bias_s);
   }
+}
+
+bool PositionStage::approximate_position(const nav::EphemerisStore& eph, const EpochResult& epoch,
+                                         double out_ecef[3]) {
+  SolverConfig cfg = config_.solver;
+  cfg.raim = false;
+  cfg.elevation_mask_deg = -90.0;
+  double x[3] = {0, 0, 0};
+  bool known = false;
+  for (int pass = 0; pass < 2; ++pass) {
+    build_measurements(eph, epoch, known ? x : nullptr, nullptr, nullptr);
+    for (SolverMeasurement& m : solver_in_) m.system_index = 0;  // one clock for every system
+    const double zero[3] = {0, 0, 0};
+    if (solve_position(Span<const SolverMeasurement>(solver_in_.data(), solver_in_.size()), cfg,
+                       known ? x : zero, solver_out_) != Status::Ok) {
+      break;
+    }
+    for (int k = 0; k < 3; ++k) x[k] = solver_out_.ecef_m[k];
+    known = true;
+  }
+  solver_out_.residual_m.clear();  // these residuals are no fix's: write_measurements skips them
+  const double r = norm3(x);
+  if (!known || !(r > 6.0e6 && r < 7.0e6)) return false;  // near the Earth's surface only
+  for (int k = 0; k < 3; ++k) out_ecef[k] = x[k];
+  return true;
 }
 
 double PositionStage::seconds_between_epochs(const EpochResult& epoch) const {

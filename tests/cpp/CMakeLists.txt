@@ -2,6 +2,7 @@ find_package(doctest REQUIRED)
 
 set(SKYVIS_TEST_DEFS
   SKYVIS_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  SKYVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SKYVIS_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # doctest's main() compiled once for every test executable.
@@ -27,6 +28,7 @@ skyvis_add_test(test_wls test_main.cpp test_wls.cpp)
 skyvis_add_test(test_position test_main.cpp test_position.cpp)
 skyvis_add_test(test_rinex_nav test_main.cpp test_rinex_nav.cpp)
 skyvis_add_test(test_svm test_main.cpp test_svm.cpp)
+skyvis_add_test(test_classify test_main.cpp test_classify.cpp)
 # Replaces the global allocation functions: its own executable.
 skyvis_add_test(test_no_alloc test_main.cpp test_no_alloc.cpp)
 

@@ -56,7 +56,11 @@ TEST_CASE("bundled_log_epochs_match_rawx_frames") {
       CHECK(e.meas[k].pseudorange_m == skyvis::ubx::r8(m));
       CHECK(e.meas[k].cn0_dbhz == static_cast<float>(m[26]));
       CHECK(e.meas[k].pr_std_m == doctest::Approx(0.01 * std::pow(2.0, m[27] & 0x0F)));
-      CHECK(e.meas[k].label == -1);
+      // Default classifier: the C/N0 rule of paper 000 eq. 9 at 35 dB-Hz, judged on the
+      // satellite's L1 signal (GPS/GLONASS sigId 0, Galileo E1 and BeiDou B1I sigId 0/1).
+      const std::uint8_t g = m[20], sig = m[22];
+      const bool l1 = sig == 0 || ((g == 2 || g == 3) && sig == 1);
+      if (l1 && (g == 0 || g == 2 || g == 3 || g == 6)) CHECK(e.meas[k].label == (m[26] < 35 ? 1 : 0));
     }
     CHECK(e.receiver.source == skyvis::ReceiverFix::Source::None);
   }

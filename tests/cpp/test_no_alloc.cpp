@@ -145,3 +145,32 @@ TEST_CASE("no_heap_allocation_in_positioning_and_external_epochs") {
   }
   g_allocations = 0;
 }
+
+TEST_CASE("no_heap_allocation_with_the_svm_classifier_and_wls_ne") {
+  // The packaged model, parsed and installed while counting (the parser is allocation-free
+  // too), then the bundled log through features, SVM, WLS-NE and the satellite labels.
+  skyvis::test::Bytes text;
+  REQUIRE(skyvis::test::read_file(SKYVIS_SOURCE_DIR "/python/skyvis/data/los_nlos_svm.txt", text));
+  skyvis::test::Bytes data;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), data));
+  for (const auto method : {skyvis::classify::Method::Svm, skyvis::classify::Method::Cn0}) {
+    skyvis::EngineConfig cfg;
+    cfg.position.mode = skyvis::SolverMode::WlsNe;
+    cfg.classify.method = method;
+    auto engine = std::make_unique<skyvis::Engine>(cfg);
+    auto file = std::make_unique<skyvis::classify::SvmModelFile>();
+    NullSink sink;
+    g_allocations = 0;
+    g_counting = true;
+    skyvis::classify::SvmParseError why;
+    REQUIRE(skyvis::classify::parse_svm_model(reinterpret_cast<const char*>(text.data()), text.size(), *file, why) ==
+            skyvis::Status::Ok);
+    REQUIRE(engine->set_svm_model(*file, why) == skyvis::Status::Ok);
+    engine->feed(data.data(), data.size(), sink);
+    engine->flush(sink);
+    g_counting = false;
+    CHECK(g_allocations.load() == 0);
+    CHECK(sink.epochs == 75);
+  }
+  g_allocations = 0;
+}

@@ -130,7 +130,7 @@ TEST_CASE("svm_kkt_conditions_at_solution") {
   CHECK(n_free > 0);
   // Dual coefficients in the model are alpha * y of the support rows.
   for (int s = 0; s < model->n_sv; ++s) {
-    const int t = model->support_index[s];
+    const int t = trainer->support_index(s);
     CHECK(model->dual_coef[s] == doctest::Approx(trainer->alpha(t) * d.y[t]));
   }
 }

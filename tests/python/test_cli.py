@@ -38,7 +38,10 @@ def test_jsonl_matches_pyubx2():
             assert sig["pr"] == getattr(msg, f"prMes_{k:02d}")
             assert sig["sv"] == getattr(msg, f"svId_{k:02d}")
             assert sig["cn0"] == getattr(msg, f"cno_{k:02d}")
-            assert sig["label"] is None  # classification comes later
+            # default classifier: paper 000 eq. 9 at 35 dB-Hz on the satellite's L1 signal
+            gnss, sig_id = getattr(msg, f"gnssId_{k:02d}"), getattr(msg, f"sigId_{k:02d}")
+            if gnss in (0, 2, 3, 6) and (sig_id == 0 or (gnss in (2, 3) and sig_id == 1)):
+                assert sig["label"] == ("NLOS" if getattr(msg, f"cno_{k:02d}") < 35 else "LOS")
         # one satellite row per distinct tracked satellite of the RAWX
         tracked = {(getattr(msg, f"gnssId_{k:02d}"), getattr(msg, f"svId_{k:02d}")) for k in range(1, msg.numMeas + 1)}
         rows = [s for s in rec["sats"] if s["tracked"]]

@@ -13,7 +13,11 @@ add_subdirectory(../.. skyvis EXCLUDE_FROM_ALL)
 set(SKYVIS_CAPACITIES "" CACHE STRING "config.hpp overrides, a ;-list of NAME=VALUE")
 target_compile_definitions(skyvis_core PUBLIC ${SKYVIS_CAPACITIES})
 
-add_executable(skyvis_fw main.cpp startup.cpp syscalls.cpp)
+# The packaged SVM model embedded as a string, as firmware would ship it.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/../../python/skyvis/data/los_nlos_svm.txt SKYVIS_SVM_MODEL_TEXT)
+configure_file(svm_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/svm_model.cpp @ONLY)
+
+add_executable(skyvis_fw main.cpp startup.cpp syscalls.cpp ${CMAKE_CURRENT_BINARY_DIR}/svm_model.cpp)
 set_target_properties(skyvis_fw PROPERTIES SUFFIX ".elf")
 target_link_libraries(skyvis_fw PRIVATE skyvis_core m)
 target_link_options(skyvis_fw PRIVATE

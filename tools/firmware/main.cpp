@@ -2,8 +2,12 @@
 /// @brief Bare-metal image: the engine fed from a UART receive buffer, as receiver firmware
 ///        would. It exists to measure flash and RAM (tools/footprint.py), not to run a board.
 #include <cstdint>
+#include <cstring>
 
+#include "skyvis/classify/svm_model_file.hpp"
 #include "skyvis/engine.hpp"
+
+extern const char kSvmModelText[];  // svm_model.cpp, generated from the packaged model
 
 namespace {
 
@@ -21,6 +25,24 @@ struct FixCounter final : skyvis::EpochSink {
 skyvis::Engine g_engine;  // every buffer of the pipeline, in .bss
 FixCounter g_sink;
 
+/// SVM classification and WLS-NE, the most expensive configuration. The parsed file lives on the
+/// start-up stack only: the engine keeps its own copy of the model.
+bool configure_engine() {
+  skyvis::classify::SvmModelFile file;
+  skyvis::classify::SvmParseError why;
+  if (skyvis::classify::parse_svm_model(kSvmModelText, std::strlen(kSvmModelText), file, why) != skyvis::Status::Ok ||
+      g_engine.set_svm_model(file, why) != skyvis::Status::Ok) {
+    return false;
+  }
+  skyvis::classify::ClassifyConfig classify = g_engine.classify_config();
+  classify.method = skyvis::classify::Method::Svm;
+  g_engine.set_classify_config(classify);
+  skyvis::solve::PositionConfig position = g_engine.position_config();
+  position.mode = skyvis::SolverMode::WlsNe;
+  g_engine.set_position_config(position);
+  return true;
+}
+
 }  // namespace
 
 // Filled by the UART DMA on a board; here only the symbol the firmware reads.
@@ -30,6 +52,10 @@ volatile std::uint32_t g_uart_rx_count;
 }
 
 int main() {
+  if (!configure_engine()) {
+    for (;;) {  // a firmware would report the bad model; the image only needs the code path
+    }
+  }
   for (;;) {
     const std::uint32_t n = g_uart_rx_count;
     if (n == 0 || n > sizeof g_uart_rx) continue;

@@ -21,8 +21,8 @@
 
 namespace skyvis::classify {
 
-/// A trained two-class RBF SVM. Plain data: fill it from a file or a trainer. sizeof = 10.1 KiB
-/// (256 support vectors x 8 features).
+/// A trained two-class RBF SVM. Plain data: fill it from a file or a trainer. sizeof = 4.6 KiB
+/// (128 support vectors x 8 features).
 struct SvmModel {
   int n_features = 0;
   float scale_mean[kMaxSvmFeatures] = {};  ///< per-feature mean subtracted before the kernel
@@ -32,7 +32,6 @@ struct SvmModel {
   int n_sv = 0;
   float support_vectors[kMaxSupportVectors][kMaxSvmFeatures] = {};  ///< standardised features
   float dual_coef[kMaxSupportVectors] = {};                         ///< alpha_i y_i
-  std::int32_t support_index[kMaxSupportVectors] = {};              ///< row in the training set
 };
 
 /// Decision value of `x` (n_features raw, unstandardised values). Positive means class +1.
@@ -58,6 +57,8 @@ class SmoTrainer {
   double final_gap() const { return gap_; }
   /// Dual variable of training row i after train() (0 <= alpha <= C).
   double alpha(int i) const { return alpha_[i]; }
+  /// Training row of support vector s of the last model (0 <= s < model.n_sv).
+  int support_index(int s) const { return support_index_[s]; }
 
   double tolerance = 1e-3;       ///< stopping gap, as LIBSVM/scikit-learn `tol`
   int max_iterations = 1000000;  ///< safety stop (LIBSVM uses max(1e7, 100 n))
@@ -77,6 +78,7 @@ class SmoTrainer {
   double grad_[kMaxSvmPoints] = {};  ///< G = Q alpha - 1, Q_ij = y_i y_j K_ij
   double ki_[kMaxSvmPoints] = {};    ///< kernel row of the first working variable
   double kj_[kMaxSvmPoints] = {};    ///< kernel row of the second working variable
+  std::int32_t support_index_[kMaxSupportVectors] = {};  ///< training row of each support vector
 };
 
 }  // namespace skyvis::classify

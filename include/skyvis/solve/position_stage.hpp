@@ -100,6 +100,9 @@ class PositionStage {
                           const float* correction_m);
   void write_measurements(EpochResult& epoch, const double* rx_ecef) const;
   double seconds_between_epochs(const EpochResult& epoch) const;
+  /// Single-clock, unmasked position from the candidates when the fix failed: the inter-system
+  /// biases (metres) and a NLOS error (tens of metres) move satellites by < 0.01° seen from it.
+  bool approximate_position(const nav::EphemerisStore& eph, const EpochResult& epoch, double out_ecef[3]);
   void list_sky(const nav::EphemerisStore& eph, EpochResult& epoch, const double rx_ecef[3],
                 double clock_bias_s);
 

@@ -17,7 +17,7 @@ from typing import IO, Optional
 
 from skyvis import __version__
 from skyvis.cli.progress import Progress
-from skyvis.engine import MODES, WEIGHTINGS, Engine, systems_mask
+from skyvis.engine import CLASSIFIERS, MODES, WEIGHTINGS, Engine, systems_mask
 from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
 from skyvis.replay import replay
@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "per signal), nmea (GGA+GSA+GSV+RMC), summary (default jsonl)")
     p.add_argument("--nav", nargs="+", metavar="FILE", default=[],
                    help="RINEX 3 navigation files to load before the first epoch")
-    p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights) or wls (default)")
+    p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights), wls (default) or wls-ne (WLS without the satellites classified NLOS)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="cn0-elevation",
                    help="WLS weights: cn0-elevation (Realini & Reguzzoni, default) or elevation (RTKLIB model)")
     p.add_argument("--elevation-mask", type=float, default=10.0, metavar="DEG",
@@ -80,6 +80,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="constellations to use, RINEX letters: G GPS, R GLONASS, E Galileo, C BeiDou, J QZSS "
                         "(default GRECJ)")
     p.add_argument("--no-raim", action="store_true", help="no chi-square fault detection and exclusion")
+    p.add_argument("--classifier", choices=CLASSIFIERS, default="cn0",
+                   help="LOS/NLOS classifier: cn0 (C/N0 threshold, paper 000 eq. 9; default), svm (RBF SVM on "
+                        "C/N0, elevation, normalised residual, pseudorange-rate consistency) or none")
+    p.add_argument("--svm-model", metavar="FILE",
+                   help="SVM model for --classifier svm (default: the model shipped with skyvis)")
+    p.add_argument("--cn0-threshold", type=float, default=35.0, metavar="DBHZ",
+                   help="C/N0 below which a signal is NLOS for --classifier cn0 (default 35 dB-Hz)")
+    p.add_argument("--cn0-threshold-signal", action="append", default=[], metavar="GNSS:SIG=DBHZ",
+                   help="threshold of one signal, e.g. GPS:L2CL=30 (repeatable)")
     p.add_argument("--no-prescan", action="store_true",
                    help="for a UBX file: do not read its navigation data in a first pass (then early epochs "
                         "wait for ephemerides as a live receiver does)")
@@ -98,6 +107,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no counters on stderr at the end")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     return p
+
+
+def _signal_thresholds(specs: list[str]) -> dict:
+    """{(gnssId, sigId): dB-Hz} from "GPS:L2CL=30" items (names as in the outputs)."""
+    from skyvis import _core
+
+    out = {}
+    for spec in specs:
+        try:
+            sig_part, value = spec.split("=")
+            gnss, sig = sig_part.split(":")
+            threshold = float(value)
+        except ValueError:
+            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: expected GNSS:SIGNAL=DBHZ, e.g. GPS:L2CL=30") from None
+        ids = [(g, k) for g in range(8) for k in range(16)
+               if _core.gnss_name(g).lower() == gnss.lower() and _core.signal_name(g, k).lower() == sig.lower()]
+        if not ids:
+            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: no signal {sig!r} of {gnss!r}")
+        out[ids[0]] = threshold
+    return out
 
 
 def _error(message: str) -> None:
@@ -134,8 +163,15 @@ def _writer(fmt: str, out: IO[str]):
 def run(args: argparse.Namespace) -> int:
     if not -90.0 <= args.elevation_mask < 90.0:
         raise SkyvisError(f"--elevation-mask must be in [-90, 90) degrees, not {args.elevation_mask:g}")
-    engine = Engine(mode=args.mode, weighting=args.weighting, elevation_mask_deg=args.elevation_mask,
-                    systems=args.systems, raim=not args.no_raim)
+    if args.svm_model and args.classifier != "svm":
+        raise SkyvisError("--svm-model needs --classifier svm")
+    try:
+        engine = Engine(mode=args.mode, weighting=args.weighting, elevation_mask_deg=args.elevation_mask,
+                        systems=args.systems, raim=not args.no_raim, classifier=args.classifier,
+                        cn0_threshold=args.cn0_threshold,
+                        cn0_thresholds=_signal_thresholds(args.cn0_threshold_signal), svm_model=args.svm_model)
+    except ValueError as exc:
+        raise SkyvisError(str(exc)) from None
     if args.plot:  # fail before a long replay, not after it
         try:
             os.makedirs(args.plot, exist_ok=True)
