@@ -30,8 +30,9 @@ GRID_GAMMA = ("scale", 0.1, 0.5, 1.0)
 #: Cross-validated accuracies this close count as equal (the spread between folds is larger).
 ACCURACY_TIE = 0.002
 #: Support-vector budget from the speed target (≤ 50 µs of SVM per epoch at 40 satellites):
-#: one RBF kernel costs ~7 ns on the reference host (tools/bench_classify.py), so 50 µs / 40 /
-#: 7 ns ≈ 180 kernels per satellite; 150 leaves a margin.
+#: one RBF kernel costs ~7 ns on the reference host (skyvis_bench_classify), so 50 µs / 40 /
+#: 7 ns ≈ 180 kernels per satellite; 150 leaves a margin (and the engine holds at most
+#: SKYVIS_MAX_SUPPORT_VECTORS).
 MAX_SUPPORT_VECTORS = 150
 
 
@@ -120,7 +121,7 @@ def main() -> int:
     ap.add_argument("--features", nargs="+", default=list(PAPER_FEATURES), choices=list(_core.CLASSIFIER_FEATURES))
     ap.add_argument("--points", type=int, default=min(500, _core.MAX_SVM_POINTS), help="training subset size")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--max-support-vectors", type=int, default=MAX_SUPPORT_VECTORS,
+    ap.add_argument("--max-support-vectors", type=int, default=min(MAX_SUPPORT_VECTORS, _core.MAX_SUPPORT_VECTORS),
                     help=f"support-vector budget of the chosen model (default {MAX_SUPPORT_VECTORS})")
     ap.add_argument("--out", default=str(ROOT / "python" / "skyvis" / "data" / "los_nlos_svm.txt"))
     args = ap.parse_args()

@@ -24,7 +24,7 @@ py::dict svm_fit(const FloatRows& X, const py::array_t<std::int8_t, py::array::c
     throw py::value_error("svm_fit: X must be (n, d) and y (n,)");
   const int n = static_cast<int>(X.shape(0)), d = static_cast<int>(X.shape(1));
   auto trainer = std::make_unique<classify::SmoTrainer>();  // 33 KB: heap at the boundary only
-  auto model = std::make_unique<classify::SvmModel>();
+  auto model = std::make_unique<classify::SvmTrainedModel>();
   trainer->tolerance = tol;
   trainer->max_iterations = max_iter;
   Status st = Status::Ok;
@@ -72,9 +72,9 @@ py::array_t<float> svm_decision(const FloatRows& scale_mean, const FloatRows& sc
   if (d < 1 || d > static_cast<py::ssize_t>(kMaxSvmFeatures) || support_vectors.shape(1) != d ||
       scale_mean.size() != d || scale_std.size() != d || dual_coef.shape(0) != n_sv)
     throw py::value_error("svm_decision: inconsistent model / feature dimensions");
-  if (n_sv > static_cast<py::ssize_t>(kMaxSupportVectors))
-    throw py::value_error("svm_decision: more support vectors than SKYVIS_MAX_SUPPORT_VECTORS");
-  auto model = std::make_unique<classify::SvmModel>();
+  if (n_sv > static_cast<py::ssize_t>(kMaxSvmPoints))
+    throw py::value_error("svm_decision: more support vectors than SKYVIS_MAX_SVM_POINTS");
+  auto model = std::make_unique<classify::SvmTrainedModel>();
   model->n_features = static_cast<int>(d);
   model->gamma = gamma;
   model->bias = bias;

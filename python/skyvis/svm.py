@@ -20,7 +20,8 @@ Files are the engine's model format (``skyvis-svm 1``, include/skyvis/classify/s
 read back by the engine's own C++ parser, so a model saved here is what ``skyvis-stream
 --classifier svm --svm-model FILE`` runs. For the engine, ``feature_names`` (``fit(...,
 feature_names=[...])``) must be names of ``skyvis._core.CLASSIFIER_FEATURES`` and the classes
-"LOS" and "NLOS".
+"LOS" and "NLOS". A model file holds at most ``MAX_SUPPORT_VECTORS`` support vectors (what the
+engine loads); training may produce up to ``MAX_SVM_POINTS``.
 """
 from __future__ import annotations
 
@@ -71,15 +72,8 @@ class SVC:
             raise ValueError(f"C must be a positive number, got {self.C!r}")
         gamma = self._gamma_value(X)
         y_pm = np.where(y == classes[1], 1, -1).astype(np.int8)
-        try:
-            m = _core.svm_fit(X, y_pm, float(self.C), gamma, bool(self.standardize), float(self.tol),
-                              int(self.max_iter))
-        except ValueError as e:
-            if "capacity exceeded" in str(e):
-                raise ValueError(
-                    f"more support vectors than SKYVIS_MAX_SUPPORT_VECTORS = {_core.MAX_SUPPORT_VECTORS}"
-                    " (try a larger C, fewer or cleaner training points)") from e
-            raise
+        m = _core.svm_fit(X, y_pm, float(self.C), gamma, bool(self.standardize), float(self.tol),
+                          int(self.max_iter))
         if feature_names is not None:
             names = [str(f) for f in feature_names]
             if len(names) != d or any(not f or any(c.isspace() for c in f) for f in names):

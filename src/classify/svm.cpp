@@ -19,28 +19,23 @@ double rbf(const float* a, const float* b, int d, double gamma) {
 
 }  // namespace
 
-float decision(const SvmModel& model, const float* x) {
+float decision_of(int d, const float* scale_mean, const float* scale_std, float gamma, float bias, int n_sv,
+                  const float (*support_vectors)[kMaxSvmFeatures], const float* dual_coef, const float* x) {
   // Single precision: the model is float and a receiver FPU is single precision.
   float z[kMaxSvmFeatures];
-  const int d = model.n_features;
-  const int n = model.n_sv;
-  for (int k = 0; k < d; ++k) z[k] = (x[k] - model.scale_mean[k]) / model.scale_std[k];
-  float arg[kMaxSupportVectors];
-  for (int i = 0; i < n; ++i) {
-    const float* s = model.support_vectors[i];
+  for (int k = 0; k < d; ++k) z[k] = (x[k] - scale_mean[k]) / scale_std[k];
+  float f = bias;
+  for (int i = 0; i < n_sv; ++i) {
+    const float* s = support_vectors[i];
     float d2 = 0.0f;
     for (int k = 0; k < d; ++k) {
       const float t = s[k] - z[k];
       d2 += t * t;
     }
-    arg[i] = -model.gamma * d2;
+    f += dual_coef[i] * std::exp(-gamma * d2);
   }
-  float f = model.bias;
-  for (int i = 0; i < n; ++i) f += model.dual_coef[i] * std::exp(arg[i]);
   return f;
 }
-
-int predict(const SvmModel& model, const float* x) { return decision(model, x) > 0.0f ? 1 : -1; }
 
 void SmoTrainer::kernel_row(int i, double* row) const {
   for (int t = 0; t < n_; ++t) row[t] = rbf(x_[i], x_[t], d_, gamma_);
@@ -50,12 +45,12 @@ void SmoTrainer::kernel_row(int i, double* row) const {
 //   I_up  = {t | y_t = +1, a_t < C} u {t | y_t = -1, a_t > 0},  i = argmax_{I_up}  -y_t G_t
 //   I_low = {t | y_t = +1, a_t > 0} u {t | y_t = -1, a_t < C},  j = argmin_{I_low} -y_t G_t
 //   stop when (-y_i G_i) - (-y_j G_j) < tolerance.
-Status SmoTrainer::train(const float* X, const std::int8_t* y, int n, int d, float C, float gamma,
-                         SvmModel& out, bool standardize) {
+Status SmoTrainer::train_into(const float* X, const std::int8_t* y, int n, int d, float C, float gamma,
+                              ModelRef& out, bool standardize) {
   iterations_ = 0;
   converged_ = false;
   gap_ = 0.0;
-  out.n_sv = 0;
+  *out.n_sv = 0;
   if (X == nullptr || y == nullptr || n < 2 || d < 1 || d > static_cast<int>(kMaxSvmFeatures))
     return Status::InvalidArgument;
   if (!(C > 0.0f) || !(gamma > 0.0f) || !std::isfinite(C) || !std::isfinite(gamma))
@@ -73,8 +68,8 @@ Status SmoTrainer::train(const float* X, const std::int8_t* y, int n, int d, flo
   n_ = n;
   d_ = d;
   gamma_ = gamma;
-  out.n_features = d;
-  out.gamma = gamma;
+  *out.n_features = d;
+  *out.gamma = gamma;
   // Standardisation: population mean and standard deviation (ddof = 0, as sklearn StandardScaler).
   for (int k = 0; k < d; ++k) {
     double mean = 0.0, var = 0.0;
@@ -176,13 +171,13 @@ Status SmoTrainer::train(const float* X, const std::int8_t* y, int n, int d, flo
     }
   }
   const double rho = n_free > 0 ? sum_free / n_free : 0.5 * (ub + lb);
-  out.bias = static_cast<float>(-rho);
+  *out.bias = static_cast<float>(-rho);
 
   int n_sv = 0;
   for (int t = 0; t < n; ++t) {
     if (alpha_[t] <= 0.0) continue;
-    if (n_sv == static_cast<int>(kMaxSupportVectors)) {
-      out.n_sv = 0;
+    if (n_sv == out.capacity) {
+      *out.n_sv = 0;
       return Status::CapacityExceeded;
     }
     for (int k = 0; k < d; ++k) out.support_vectors[n_sv][k] = x_[t][k];
@@ -190,7 +185,7 @@ Status SmoTrainer::train(const float* X, const std::int8_t* y, int n, int d, flo
     support_index_[n_sv] = t;
     ++n_sv;
   }
-  out.n_sv = n_sv;
+  *out.n_sv = n_sv;
   return Status::Ok;
 }
 

@@ -62,8 +62,8 @@ double accuracy(const SvmModel& m, const Data& d) {
 
 TEST_CASE("svm_scratch_sizes") {
   // The documented footprints (header comments, config.hpp).
-  CHECK(sizeof(SvmModel) < 11 * 1024);  // 10.1 KiB
-  CHECK(sizeof(SmoTrainer) < 34 * 1024);
+  CHECK(sizeof(SvmModel) < 5 * 1024);  // 4.6 KiB: what the engine holds
+  CHECK(sizeof(SmoTrainer) < 35 * 1024 + 512);  // 34.5 KiB at 512 points
 }
 
 TEST_CASE("svm_separable_sign_and_margin") {
@@ -145,7 +145,8 @@ TEST_CASE("svm_too_many_points") {
 }
 
 TEST_CASE("svm_too_many_support_vectors") {
-  // Random labels: nearly every point becomes a support vector.
+  // Random labels: nearly every point becomes a support vector — more than the engine's model
+  // holds (kMaxSupportVectors), never more than the trained-model type holds.
   std::mt19937 rng(6);
   std::normal_distribution<float> g(0.0f, 1.0f);
   Data d;
@@ -159,6 +160,9 @@ TEST_CASE("svm_too_many_support_vectors") {
   CHECK(trainer->train(d.X.data(), d.y.data(), d.n(), 2, 1.0f, 0.5f, *model) ==
         Status::CapacityExceeded);
   CHECK(model->n_sv == 0);
+  auto big = std::make_unique<SvmTrainedModel>();
+  REQUIRE(trainer->train(d.X.data(), d.y.data(), d.n(), 2, 1.0f, 0.5f, *big) == Status::Ok);
+  CHECK(big->n_sv > static_cast<int>(kMaxSupportVectors));
 }
 
 TEST_CASE("svm_bad_arguments") {

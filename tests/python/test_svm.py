@@ -134,6 +134,10 @@ def test_capacities() -> None:
     d = _core.MAX_SVM_FEATURES + 1
     with pytest.raises(ValueError, match="SKYVIS_MAX_SVM_FEATURES"):
         SVC().fit(rng.normal(size=(20, d)), np.arange(20) % 2)
+    # Random labels: nearly every point is a support vector. Training holds them all; a model
+    # file (what the engine loads) holds at most MAX_SUPPORT_VECTORS.
     n = _core.MAX_SVM_POINTS
+    clf = SVC().fit(rng.normal(size=(n, 2)), rng.integers(0, 2, n))
+    assert clf.dual_coef_.shape[1] > _core.MAX_SUPPORT_VECTORS
     with pytest.raises(ValueError, match="SKYVIS_MAX_SUPPORT_VECTORS"):
-        SVC().fit(rng.normal(size=(n, 2)), rng.integers(0, 2, n))  # random labels: all are SVs
+        SVC.from_text(clf.to_text())

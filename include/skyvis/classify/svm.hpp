@@ -21,35 +21,60 @@
 
 namespace skyvis::classify {
 
-/// A trained two-class RBF SVM. Plain data: fill it from a file or a trainer. sizeof = 4.6 KiB
-/// (128 support vectors x 8 features).
-struct SvmModel {
+/// A trained two-class RBF SVM with room for MaxSv support vectors. Plain data: fill it from a
+/// file or a trainer.
+template <std::size_t MaxSv>
+struct BasicSvmModel {
+  static constexpr std::size_t kCapacity = MaxSv;
   int n_features = 0;
   float scale_mean[kMaxSvmFeatures] = {};  ///< per-feature mean subtracted before the kernel
   float scale_std[kMaxSvmFeatures] = {};   ///< per-feature divisor (1 for constant features)
   float gamma = 0.0f;                       ///< RBF width [1 / standardised-feature^2]
   float bias = 0.0f;                        ///< b = -rho (scikit-learn intercept_)
   int n_sv = 0;
-  float support_vectors[kMaxSupportVectors][kMaxSvmFeatures] = {};  ///< standardised features
-  float dual_coef[kMaxSupportVectors] = {};                         ///< alpha_i y_i
+  float support_vectors[MaxSv][kMaxSvmFeatures] = {};  ///< standardised features
+  float dual_coef[MaxSv] = {};                         ///< alpha_i y_i
 };
 
-/// Decision value of `x` (n_features raw, unstandardised values). Positive means class +1.
-float decision(const SvmModel& model, const float* x);
-/// +1 or -1.
-int predict(const SvmModel& model, const float* x);
+/// The model the engine holds (sizeof 4.6 KiB at 128 support vectors x 8 features).
+using SvmModel = BasicSvmModel<kMaxSupportVectors>;
+/// What SmoTrainer can produce: every training point may become a support vector (Python and
+/// tools train into this; the engine takes models of at most kMaxSupportVectors).
+using SvmTrainedModel = BasicSvmModel<kMaxSvmPoints>;
 
-/// SMO solver. Holds all training scratch inline (sizeof ~ 33 KB at 512 points, 8 features);
+/// Decision function on plain arrays; see decision().
+float decision_of(int n_features, const float* scale_mean, const float* scale_std, float gamma, float bias,
+                  int n_sv, const float (*support_vectors)[kMaxSvmFeatures], const float* dual_coef,
+                  const float* x);
+
+/// Decision value of `x` (n_features raw, unstandardised values). Positive means class +1.
+template <std::size_t N>
+float decision(const BasicSvmModel<N>& m, const float* x) {
+  return decision_of(m.n_features, m.scale_mean, m.scale_std, m.gamma, m.bias, m.n_sv, m.support_vectors,
+                     m.dual_coef, x);
+}
+/// +1 or -1.
+template <std::size_t N>
+int predict(const BasicSvmModel<N>& m, const float* x) {
+  return decision(m, x) > 0.0f ? 1 : -1;
+}
+
+/// SMO solver. Holds all training scratch inline (sizeof 34.5 KiB at 512 points, 8 features);
 /// keep it as the caller's object (stack of a tool, static of a training task), not in the Engine.
 class SmoTrainer {
  public:
   /// Trains on `n` rows of `d` features (X row-major n x d, y in {+1, -1}).
   /// Ok, or InvalidArgument (n < 2, d out of [1, kMaxSvmFeatures], C <= 0, gamma <= 0, a label
   /// not +-1, only one class, non-finite X), or CapacityExceeded (n > kMaxSvmPoints, or more
-  /// than kMaxSupportVectors support vectors: `out` then holds nothing usable).
+  /// support vectors than `out` holds: `out` then holds nothing usable).
   /// If the iteration limit is reached first the model is still written; see converged().
-  [[nodiscard]] Status train(const float* X, const std::int8_t* y, int n, int d, float C,
-                             float gamma, SvmModel& out, bool standardize = true);
+  template <std::size_t N>
+  [[nodiscard]] Status train(const float* X, const std::int8_t* y, int n, int d, float C, float gamma,
+                             BasicSvmModel<N>& out, bool standardize = true) {
+    ModelRef ref{&out.n_features, out.scale_mean, out.scale_std, &out.gamma, &out.bias, &out.n_sv,
+                 out.support_vectors, out.dual_coef, static_cast<int>(N)};
+    return train_into(X, y, n, d, C, gamma, ref, standardize);
+  }
 
   int iterations() const { return iterations_; }
   bool converged() const { return converged_; }
@@ -64,6 +89,20 @@ class SmoTrainer {
   int max_iterations = 1000000;  ///< safety stop (LIBSVM uses max(1e7, 100 n))
 
  private:
+  /// The fields of a BasicSvmModel of any capacity.
+  struct ModelRef {
+    int* n_features;
+    float* scale_mean;
+    float* scale_std;
+    float* gamma;
+    float* bias;
+    int* n_sv;
+    float (*support_vectors)[kMaxSvmFeatures];
+    float* dual_coef;
+    int capacity;
+  };
+  [[nodiscard]] Status train_into(const float* X, const std::int8_t* y, int n, int d, float C, float gamma,
+                                  ModelRef& out, bool standardize);
   void kernel_row(int i, double* row) const;
 
   int n_ = 0;
@@ -78,7 +117,7 @@ class SmoTrainer {
   double grad_[kMaxSvmPoints] = {};  ///< G = Q alpha - 1, Q_ij = y_i y_j K_ij
   double ki_[kMaxSvmPoints] = {};    ///< kernel row of the first working variable
   double kj_[kMaxSvmPoints] = {};    ///< kernel row of the second working variable
-  std::int32_t support_index_[kMaxSupportVectors] = {};  ///< training row of each support vector
+  std::int32_t support_index_[kMaxSvmPoints] = {};  ///< training row of each support vector
 };
 
 }  // namespace skyvis::classify
