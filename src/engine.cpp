@@ -285,17 +285,26 @@ void Engine::process_epoch() {
   const solve::PositionConfig& pc = position_.config();
   if (pc.mode == SolverMode::WlsNe && classify_.config().method != classify::Method::None &&
       result_.solution.fix) {
-    std::uint16_t excluded = 0;
+    std::uint16_t excluded = 0, kept = 0;
+    std::uint8_t systems = 0;  // u-blox gnssIds of the LOS satellites the fix used
     std::uint8_t seen[8][64] = {};  // count satellites, not signals
     for (std::size_t i = 0; i < result_.meas.size(); ++i) {
       const Measurement& m = result_.meas[i];
       include_[i] = m.label != static_cast<std::int8_t>(Label::Nlos);
-      if (!include_[i] && m.used && m.gnss_id < 8 && m.sv_id < 64 && !seen[m.gnss_id][m.sv_id]) {
-        seen[m.gnss_id][m.sv_id] = 1;
+      if (!m.used || m.gnss_id >= 8 || m.sv_id >= 64 || seen[m.gnss_id][m.sv_id]) continue;
+      seen[m.gnss_id][m.sv_id] = 1;
+      if (include_[i]) {
+        ++kept;
+        systems = static_cast<std::uint8_t>(systems | (1u << (m.gnss_id == 5 ? 0 : m.gnss_id)));  // QZSS: GPS clock
+      } else {
         ++excluded;
       }
     }
-    if (excluded > 0) {
+    int clocks = 0;
+    for (int b = 0; b < 8; ++b) clocks += (systems >> b) & 1;
+    if (excluded > 0 && kept < 3 + clocks) {
+      result_.solution.nlos_kept = true;  // too few LOS satellites for the unknowns: keep the fix
+    } else if (excluded > 0) {
       position_.process(ephemerides_, result_, include_);
       if (result_.solution.fix) {
         result_.solution.nlos_excluded = excluded;

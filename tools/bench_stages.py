@@ -10,8 +10,10 @@ Stages (inclusive costs of the functions that implement them):
   framing + message decoding   Framer::feed minus everything below it
   navigation messages          NavDecoder::decode (SFRBX → ephemerides)
   satellite states             PositionStage: candidates, corrections, az/el, satellite table
-  solve                        solve_position (LS/WLS, RAIM, DOP)
-  classify, skymask            not in the engine yet (later stages join this table)
+  solve                        solve_position (LS/WLS, RAIM, DOP), both solves of WLS-NE
+  classify                     ClassifyStage: features, the SVM of the packaged model, labels
+  skymask                      not in the engine yet (joins this table with its issue)
+The engine runs the most expensive configuration: SVM classification and WLS-NE.
 The host build (build/dev, -O2) is measured; the counts are those of x86-64, a guide for Thumb-2.
 """
 from __future__ import annotations
@@ -32,7 +34,9 @@ STAGES = {
     "satellite states": [r"PositionStage::prepare_candidates\(", r"PositionStage::build_measurements\(",
                          r"PositionStage::write_measurements\(", r"PositionStage::list_sky\("],
     "solve": [r"skyvis::solve::solve_position\("],
+    "classify": [r"ClassifyStage::classify\(", r"ClassifyStage::label_satellites\("],
 }
+SVM_MODEL = ROOT / "python" / "skyvis" / "data" / "los_nlos_svm.txt"
 
 
 def find_replay() -> Path:
@@ -58,7 +62,7 @@ def inclusive(out: Path) -> dict[str, int]:
 def stage_costs(binary: Path, log: Path, repeat: int, tmp: Path) -> tuple[dict[str, int], int]:
     out = tmp / f"cg.{repeat}.out"
     counters = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(binary), str(log),
-                               "--repeat", str(repeat)], check=True, capture_output=True, text=True).stdout
+                               "--repeat", str(repeat), "--svm-model", str(SVM_MODEL), "--wls-ne", "1"], check=True, capture_output=True, text=True).stdout
     epochs = int(re.search(r"^epochs (\d+)", counters, re.M).group(1)) * repeat
     costs = inclusive(out)
 
@@ -87,10 +91,9 @@ def main() -> int:
     print(f"{Path(args.log).name}: {epochs} epochs ({args.repeat} passes), {binary.relative_to(ROOT)}\n")
     print("| stage | instructions per epoch |")
     print("|---|---:|")
-    order = ["framing + message decoding", "navigation messages", "satellite states", "solve"]
+    order = ["framing + message decoding", "navigation messages", "satellite states", "solve", "classify"]
     for k in order:
         print(f"| {k} | {costs[k] / epochs:,.0f} |")
-    print("| classify | — (not in the engine yet) |")
     print("| skymask | — (not in the engine yet) |")
     print(f"| **engine total** | **{costs['engine total (Framer::feed)'] / epochs:,.0f}** |")
     return 0

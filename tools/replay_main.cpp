@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// @brief skyvis_replay: feed a UBX log through the C++ engine, print counters and throughput.
 ///
-/// Usage: skyvis_replay FILE [--repeat N] [--chunk BYTES] [--solutions 0|1]
-/// Prints one "key value" line per counter, so scripts (benchmarks, CI) can read it; with
+/// Usage: skyvis_replay FILE [--repeat N] [--chunk BYTES] [--solutions 0|1] [--svm-model MODEL]
+///                     [--wls-ne 0|1]
+/// --svm-model classifies with the SVM of a skyvis-svm file (default: the C/N0 rule); --wls-ne 1
+/// solves without the satellites classified NLOS. Prints one "key value" line per counter, so scripts (benchmarks, CI) can read it; with
 /// --solutions 1 also one "sol week tow fix lat lon height nsat pdop reason" line per epoch.
 #include <chrono>
 #include <cstdio>
@@ -38,16 +40,20 @@ struct CountingSink final : skyvis::EpochSink {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: skyvis_replay FILE [--repeat N] [--chunk BYTES] [--solutions 0|1]\n");
+    std::fprintf(stderr, "usage: skyvis_replay FILE [--repeat N] [--chunk BYTES] [--solutions 0|1] "
+                         "[--svm-model MODEL] [--wls-ne 0|1]\n");
     return 2;
   }
   long repeat = 1;
   std::size_t chunk = 4096;
-  bool solutions = false;
+  bool solutions = false, wls_ne = false;
+  const char* svm_model = nullptr;
   for (int i = 2; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::atol(argv[i + 1]);
     if (std::strcmp(argv[i], "--chunk") == 0) chunk = static_cast<std::size_t>(std::atol(argv[i + 1]));
     if (std::strcmp(argv[i], "--solutions") == 0) solutions = std::atol(argv[i + 1]) != 0;
+    if (std::strcmp(argv[i], "--svm-model") == 0) svm_model = argv[i + 1];
+    if (std::strcmp(argv[i], "--wls-ne") == 0) wls_ne = std::atol(argv[i + 1]) != 0;
   }
   if (repeat < 1 || chunk < 1) {
     std::fprintf(stderr, "skyvis_replay: --repeat and --chunk must be positive\n");
@@ -61,7 +67,25 @@ int main(int argc, char** argv) {
 
   CountingSink sink;
   sink.print_solutions = solutions;
-  auto engine = std::make_unique<skyvis::Engine>();
+  skyvis::EngineConfig config;
+  if (wls_ne) config.position.mode = skyvis::SolverMode::WlsNe;
+  if (svm_model != nullptr) config.classify.method = skyvis::classify::Method::Svm;
+  auto engine = std::make_unique<skyvis::Engine>(config);
+  if (svm_model != nullptr) {
+    std::vector<std::uint8_t> text;
+    auto file = std::make_unique<skyvis::classify::SvmModelFile>();
+    skyvis::classify::SvmParseError why;
+    if (!skyvis::tools::read_file(svm_model, text)) {
+      std::fprintf(stderr, "skyvis_replay: cannot read %s\n", svm_model);
+      return 2;
+    }
+    if (skyvis::classify::parse_svm_model(reinterpret_cast<const char*>(text.data()), text.size(), *file, why) !=
+            skyvis::Status::Ok ||
+        engine->set_svm_model(*file, why) != skyvis::Status::Ok) {
+      std::fprintf(stderr, "skyvis_replay: %s line %d: %s\n", svm_model, why.line, why.message);
+      return 2;
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   for (long r = 0; r < repeat; ++r) {
     // A fresh engine per pass would measure construction too; reuse and flush instead.
