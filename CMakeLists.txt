@@ -52,6 +52,10 @@ add_library(skyvis_core
   src/classify/svm_model_file.cpp
   src/classify/features.cpp
   src/classify/classifier.cpp
+  src/skymask/skymask.cpp
+  src/skymask/periodic_spline.cpp
+  src/skymask/spline_estimator.cpp
+  src/skymask/svm_estimator.cpp
 )
 add_library(skyvis::core ALIAS skyvis_core)
 target_include_directories(skyvis_core PUBLIC

@@ -13,3 +13,8 @@ target_compile_options(skyvis_bench_epoch PRIVATE ${SKYVIS_WARNINGS})
 add_executable(skyvis_bench_classify bench_classify_main.cpp)
 target_link_libraries(skyvis_bench_classify PRIVATE skyvis_core)
 target_compile_options(skyvis_bench_classify PRIVATE ${SKYVIS_WARNINGS})
+
+# Times the skymask estimators (spline on 60 GNSS points, SVM on 60 GNSS + 200 LEO points).
+add_executable(skyvis_bench_skymask bench_skymask_main.cpp)
+target_link_libraries(skyvis_bench_skymask PRIVATE skyvis_core)
+target_compile_options(skyvis_bench_skymask PRIVATE ${SKYVIS_WARNINGS})

@@ -124,6 +124,13 @@
 #define SKYVIS_MAX_CN0_THRESHOLDS 16
 #endif
 
+// Skymask estimation (skymask/): points one estimate takes — satellites of every constellation
+// above the horizon (~60), LEO satellites (~200 over a site at once for Starlink + OneWeb +
+// Iridium, paper 001 Table 3) and the estimators' virtual points (~50).
+#ifndef SKYVIS_MAX_SKYMASK_POINTS
+#define SKYVIS_MAX_SKYMASK_POINTS 320
+#endif
+
 namespace skyvis {
 
 constexpr std::size_t kMaxUbxPayload = SKYVIS_MAX_UBX_PAYLOAD;
@@ -147,6 +154,10 @@ constexpr std::size_t kMaxSvmPoints = SKYVIS_MAX_SVM_POINTS;
 constexpr std::size_t kMaxSvmFeatures = SKYVIS_MAX_SVM_FEATURES;
 constexpr std::size_t kMaxSupportVectors = SKYVIS_MAX_SUPPORT_VECTORS;
 constexpr std::size_t kMaxCn0Thresholds = SKYVIS_MAX_CN0_THRESHOLDS;
+constexpr std::size_t kMaxSkymaskPoints = SKYVIS_MAX_SKYMASK_POINTS;
+/// Skymask resolution: one boundary elevation per degree of azimuth, element i for azimuth i+1°
+/// (paper 000: ol(az), az = 1°, 2°, …, 360°). Not a capacity: part of the output format.
+constexpr std::size_t kSkymaskBins = 360;
 
 static_assert(kMaxUbxPayload >= 100, "payload buffer must hold at least NAV-PVT (92 bytes)");
 static_assert(kMaxUbxPayload <= 65535, "UBX length field is 16 bits");

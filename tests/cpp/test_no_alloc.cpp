@@ -12,8 +12,11 @@
 #include <cstdlib>
 #include <memory>
 #include <new>
+#include <vector>
 
 #include "skyvis/engine.hpp"
+#include "skyvis/skymask/spline_estimator.hpp"
+#include "skyvis/skymask/svm_estimator.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -172,5 +175,27 @@ TEST_CASE("no_heap_allocation_with_the_svm_classifier_and_wls_ne") {
     CHECK(g_allocations.load() == 0);
     CHECK(sink.epochs == 75);
   }
+  g_allocations = 0;
+}
+
+TEST_CASE("no_heap_allocation_in_the_skymask_estimators") {
+  // 60 satellites spread over the sky, LOS above a 30° skyline: spline, SVM and the baseline.
+  std::vector<skyvis::skymask::SkyPoint> pts;
+  for (int i = 0; i < 60; ++i) {
+    const float az = static_cast<float>((i * 47) % 360), el = static_cast<float>((i * 13) % 85 + 2);
+    pts.push_back({az, el, el > 30.0f});
+  }
+  auto spline = std::make_unique<skyvis::skymask::SplineEstimator>();
+  auto svm = std::make_unique<skyvis::skymask::SvmEstimator>();
+  float mask[skyvis::kSkymaskBins];
+  g_allocations = 0;
+  g_counting = true;
+  const skyvis::Status a = spline->estimate(pts.data(), pts.size(), skyvis::skymask::SplineParams{}, mask);
+  const skyvis::Status b = svm->estimate(pts.data(), pts.size(), skyvis::skymask::SvmSkymaskParams{}, mask);
+  skyvis::skymask::naive_boundary(pts.data(), pts.size(), 15.0f, mask);
+  g_counting = false;
+  CHECK(a == skyvis::Status::Ok);
+  CHECK(b == skyvis::Status::Ok);
+  CHECK(g_allocations.load() == 0);
   g_allocations = 0;
 }

@@ -64,6 +64,19 @@ def test_matches_sklearn(name: str, C: float) -> None:
 
 
 @pytest.mark.parametrize("name", sorted(DATASETS))
+@pytest.mark.parametrize("C", [1.0, 10.0])
+def test_decision_values_agree_with_sklearn_to_1e3(name: str, C: float) -> None:
+    # Both solvers stop at their own tolerance (1e-3 by default, which alone allows differences
+    # of that order); solved tighter, the two optima agree to far better than 1e-3.
+    X, y = DATASETS[name]()
+    Xs = _standardised(X)
+    ours = SVC(C=C, gamma="scale", standardize=False, tol=1e-6).fit(Xs, y)
+    ref = SkSVC(kernel="rbf", C=C, gamma="scale", tol=1e-6).fit(Xs.astype(np.float32).astype(np.float64), y)
+    assert ours.converged_
+    assert np.max(np.abs(ours.decision_function(Xs) - ref.decision_function(Xs))) < 1e-3
+
+
+@pytest.mark.parametrize("name", sorted(DATASETS))
 def test_standardize_equals_sklearn_on_standardised_data(name: str) -> None:
     X, y = DATASETS[name]()
     ours = SVC(C=1.0).fit(X, y)  # standardises internally; gamma="scale" on standardised data

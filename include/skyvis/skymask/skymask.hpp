@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Skymask: the elevation of the building boundary at every degree of azimuth (element i
+///        for azimuth i+1°), the points estimators take, sky visibility, and the naive baseline
+///        every estimator is compared with.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "skyvis/config.hpp"
+#include "skyvis/status.hpp"
+
+namespace skyvis::skymask {
+
+/// One satellite direction with its visibility (paper 000 Table 1 / 001 Table 1): LOS, or NLOS
+/// (tracked and classified NLOS, or not tracked).
+struct SkyPoint {
+  float azimuth_deg = 0;    ///< any value; wrapped to [0, 360)
+  float elevation_deg = 0;  ///< [0, 90]
+  bool los = false;
+};
+
+/// Checks and normalises points: azimuth wrapped to [0, 360), elevation finite and within
+/// [−90, 90] (below 0 is clamped to 0, as the boundary lives in [0, 90]). InvalidArgument for a
+/// non-finite or out-of-range value, CapacityExceeded over `capacity`.
+[[nodiscard]] Status normalise_points(const SkyPoint* in, std::size_t n, SkyPoint* out, std::size_t capacity);
+
+/// Sky visibility of a skymask (DESIGN.md, paper 000 eq. 8 corrected): Σ (90° − b) / (90°·360°).
+float sky_visibility(const float* mask);
+
+/// Naive baseline (issue "skymask"): at every azimuth the midpoint between the highest NLOS
+/// and the lowest LOS elevation within ±window_deg (no NLOS: 0°; no LOS: 90°).
+void naive_boundary(const SkyPoint* points, std::size_t n, float window_deg, float* out);
+
+/// Circular distance between two azimuths [deg], in [0, 180].
+float azimuth_distance_deg(float a, float b);
+
+}  // namespace skyvis::skymask

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Skymask from satellite visibility by weighted smoothing splines (paper 000 §"Sky
+///        visibility estimation algorithm", eqs. 2–8, Table 2), with the errata of DESIGN.md.
+///
+/// 1. Sky outline from LOS satellites: in every `window_deg` azimuth window the lowest LOS
+///    satellite is selected; fewer than `min_selected` selected → 90° everywhere (no sky
+///    information). Azimuth gaps between consecutive selected satellites (circularly, Table 2):
+///    < middle_gap_deg ignored; up to large_gap_deg two virtual satellites by linear
+///    interpolation (at 1/3 and 2/3 of the gap); larger gaps virtual satellites every
+///    `window_deg` at `sky_default_deg` (85°). Weights w = k·sqrt(1 − el/90) (eq. 3); fit eq. 2.
+/// 2. Building outline from NLOS (and non-tracked) satellites: the highest per window, the same
+///    gap rules with `building_default_deg` (5°), w = k·sqrt(el/90) (eq. 4); fewer than
+///    `min_selected` → `building_default_deg` everywhere.
+/// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los.
+/// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
+///    it (at most `rectify_iterations` times), refit eq. 2 on b sampled every degree (weight
+///    k / 10) plus, for every inconsistent satellite, the point ele_bias below (LOS) or above
+///    (NLOS) the satellite at 3× weight (`adjusted_weight`·k).
+/// The result is clamped to [0°, 90°].
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "skyvis/config.hpp"
+#include "skyvis/skymask/periodic_spline.hpp"
+#include "skyvis/skymask/skymask.hpp"
+#include "skyvis/status.hpp"
+
+namespace skyvis::skymask {
+
+struct SplineParams {
+  float window_deg = 10.0f;          ///< selection window (paper: 10°)
+  int min_selected = 5;              ///< threshold of selected satellites (paper: 5)
+  float middle_gap_deg = 60.0f;      ///< Table 2: gaps below are ignored
+  float large_gap_deg = 120.0f;      ///< Table 2: gaps above get default-elevation satellites
+  float sky_default_deg = 85.0f;     ///< virtual LOS satellites in large gaps
+  float no_sky_deg = 90.0f;          ///< sky outline when too few LOS satellites are selected
+  float building_default_deg = 5.0f;  ///< virtual NLOS satellites in large gaps, and no building data
+  float k = 100.0f;                  ///< weight scale (eqs. 3–4: 100)
+  /// Smoothing parameter of eq. 2 on the 1° grid. The paper tunes it heuristically without a
+  /// value; 1e-6 lets one satellite's weight (~70) shape the outline over ~11° of azimuth
+  /// ((λ/w)^¼ nodes, λ = (1 − p)/p), the width of a facade seen from the street.
+  double p = 1e-6;
+  float ele_bias_deg = 3.0f;         ///< eq. 7 (paper: 3°)
+  float adjusted_weight = 3.0f;      ///< rectification: adjusted points weigh 3× (paper)
+  int rectify_iterations = 5;        ///< refits at most (0: no rectification)
+};
+
+/// What an estimate used (for tables and debugging).
+struct SplineInfo {
+  std::uint16_t los = 0, nlos = 0;                    ///< input points
+  std::uint16_t sky_selected = 0, building_selected = 0;
+  std::uint16_t sky_virtual = 0, building_virtual = 0;
+  bool sky_default = false, building_default = false;  ///< too few selected: the default outline
+  float scene_weight = 0;                              ///< w of eq. 6 (inf when no LOS)
+  std::uint8_t rectify_passes = 0;
+  std::uint16_t inconsistent_after = 0;                ///< satellites still on the wrong side
+};
+
+/// Scratch of one estimate (~30 KB with the spline); construct once, reuse.
+class SplineEstimator {
+ public:
+  /// Estimates the skymask of n points into out[kSkymaskBins]. InvalidArgument for bad points
+  /// or parameters, CapacityExceeded over kMaxSkymaskPoints. Defined for every input: no LOS
+  /// point (none at all, or all NLOS) gives no_sky_deg (90°: no evidence of sky), only LOS points
+  /// give the building outline (building_default_deg where there is no NLOS: open sky).
+  [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
+                                SplineInfo* info = nullptr);
+
+  /// Eq. 2 fit of an outline from selected + virtual points (exposed for tests).
+  [[nodiscard]] Status outline(bool sky, const SplineParams& params, float* out, SplineInfo& info);
+
+ private:
+  std::size_t select(bool sky, const SplineParams& params);
+  std::size_t add_gap_points(bool sky, const SplineParams& params, std::size_t n_selected);
+
+  PeriodicSpline spline_;
+  SkyPoint points_[kMaxSkymaskPoints];
+  std::size_t n_points_ = 0;
+  // Fit input: selected and virtual points (≤ one per window plus the gap fillers), or the
+  // rectification's 360 boundary samples plus the adjusted satellites.
+  static constexpr std::size_t kMaxFit = kSkymaskBins + kMaxSkymaskPoints;
+  float fit_az_[kMaxFit] = {};
+  float fit_el_[kMaxFit] = {};
+  float fit_w_[kMaxFit] = {};
+  float sky_[kSkymaskBins] = {};
+  float building_[kSkymaskBins] = {};
+};
+
+}  // namespace skyvis::skymask

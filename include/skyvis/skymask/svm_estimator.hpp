@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Skymask from satellite visibility by an RBF SVM over the sky (paper 001 §2.1, eqs. 2–12),
+///        with the errata of DESIGN.md.
+///
+/// Points x = (az, el) with y = +1 for LOS and −1 for NLOS (eqs. 2, 4), plus hypothesised LOS
+/// points at 90° and NLOS points at 0° every `anchor_step_deg` of azimuth (they bound the
+/// regression). The kernel is eq. 5's RBF on a circular embedding of the sky direction,
+/// x ↦ (cos az, sin az, el) in radians: |x − x'|² = 2 − 2 cos Δaz + Δel², which is Δaz² + Δel²
+/// for nearby directions (the paper's Euclidean (az, el) distance) and makes 359° and 1°
+/// neighbours; γ = 1 / (2σ²). The SVM is trained by the core's SMO (C-SVC; C large for eq. 6's
+/// hard margin). Its decision value is the regression score r (eqs. 7–8) of every candidate
+/// (az, el), az = 1…360°, el = 0…90° (eq. 9); per azimuth p = (min|r| − |r|)/(min|r| − max|r|)
+/// (eq. 10) and the boundary is the p-weighted mean elevation of the candidates with
+/// p ≥ p_min (eq. 11), i.e. where the decision changes sign (eq. 12).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "skyvis/classify/svm.hpp"
+#include "skyvis/config.hpp"
+#include "skyvis/skymask/skymask.hpp"
+#include "skyvis/status.hpp"
+
+namespace skyvis::skymask {
+
+struct SvmSkymaskParams {
+  float sigma_deg = 10.0f;        ///< RBF σ of eq. 5 (the paper sets it heuristically)
+  float C = 10.0f;                ///< soft-margin C (large: close to eq. 6's hard margin)
+  float anchor_step_deg = 15.0f;  ///< hypothesised LOS (90°) / NLOS (0°) points every … of azimuth
+  float p_min = 0.7f;             ///< eq. 11 candidate threshold (paper: 0.7)
+};
+
+struct SvmSkymaskInfo {
+  std::uint16_t los = 0, nlos = 0, anchors = 0;
+  std::uint16_t support_vectors = 0;
+  int iterations = 0;
+  bool converged = false;
+};
+
+/// Scratch (the SMO trainer and model, ~50 KB); construct once, reuse.
+class SvmEstimator {
+ public:
+  [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
+                                SvmSkymaskInfo* info = nullptr);
+
+ private:
+  static constexpr std::size_t kFeatures = 3;
+  classify::SmoTrainer trainer_;
+  classify::SvmTrainedModel model_;
+  SkyPoint points_[kMaxSkymaskPoints];
+  float X_[kMaxSvmPoints * kFeatures] = {};
+  std::int8_t y_[kMaxSvmPoints] = {};
+  float score_[91] = {};
+};
+
+}  // namespace skyvis::skymask

@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Bindings of the skymask estimators (spline, SVM, naive baseline) and the periodic
+///        spline. Arguments are checked in python/skyvis/skymask.py; a non-Ok status here is a
+///        ValueError.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dtypes.hpp"
+#include "skyvis/skymask/periodic_spline.hpp"
+#include "skyvis/skymask/skymask.hpp"
+#include "skyvis/skymask/spline_estimator.hpp"
+#include "skyvis/skymask/svm_estimator.hpp"
+
+namespace skyvis::bindings {
+
+namespace {
+
+using Floats = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using Bools = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, const Bools& los) {
+  if (az.ndim() != 1 || el.ndim() != 1 || los.ndim() != 1 || az.size() != el.size() || az.size() != los.size())
+    throw py::value_error("az_deg, el_deg and los must be 1-D arrays of the same length");
+  std::vector<skymask::SkyPoint> pts(static_cast<std::size_t>(az.size()));
+  for (py::ssize_t i = 0; i < az.size(); ++i) {
+    pts[static_cast<std::size_t>(i)] = skymask::SkyPoint{az.data()[i], el.data()[i], los.data()[i]};
+  }
+  return pts;
+}
+
+void check(Status st, const char* what) {
+  if (st == Status::Ok) return;
+  if (st == Status::CapacityExceeded)
+    throw py::value_error(std::string(what) + ": more points than SKYVIS_MAX_SKYMASK_POINTS / SKYVIS_MAX_SVM_POINTS");
+  if (st == Status::InvalidArgument)
+    throw py::value_error(std::string(what) + ": invalid input (non-finite or out-of-range azimuth/elevation, or a bad parameter)");
+  throw py::value_error(std::string(what) + ": " + status_name(st));
+}
+
+py::array_t<float> new_mask() { return py::array_t<float>(static_cast<py::ssize_t>(kSkymaskBins)); }
+
+}  // namespace
+
+void bind_skymask(py::module_& m) {
+  m.def(
+      "skymask_spline",
+      [](const Floats& az, const Floats& el, const Bools& los, float window_deg, int min_selected, float middle_gap_deg,
+         float large_gap_deg, float sky_default_deg, float no_sky_deg, float building_default_deg, float k, double p,
+         float ele_bias_deg, float adjusted_weight, int rectify_iterations) {
+        const auto pts = to_points(az, el, los);
+        skymask::SplineParams prm;
+        prm.window_deg = window_deg;
+        prm.min_selected = min_selected;
+        prm.middle_gap_deg = middle_gap_deg;
+        prm.large_gap_deg = large_gap_deg;
+        prm.sky_default_deg = sky_default_deg;
+        prm.no_sky_deg = no_sky_deg;
+        prm.building_default_deg = building_default_deg;
+        prm.k = k;
+        prm.p = p;
+        prm.ele_bias_deg = ele_bias_deg;
+        prm.adjusted_weight = adjusted_weight;
+        prm.rectify_iterations = rectify_iterations;
+        auto est = std::make_unique<skymask::SplineEstimator>();
+        skymask::SplineInfo info;
+        auto out = new_mask();
+        check(est->estimate(pts.data(), pts.size(), prm, out.mutable_data(), &info), "skymask spline");
+        py::dict d;
+        d["los"] = info.los;
+        d["nlos"] = info.nlos;
+        d["sky_selected"] = info.sky_selected;
+        d["building_selected"] = info.building_selected;
+        d["sky_virtual"] = info.sky_virtual;
+        d["building_virtual"] = info.building_virtual;
+        d["sky_default"] = info.sky_default;
+        d["building_default"] = info.building_default;
+        d["scene_weight"] = info.scene_weight;
+        d["rectify_passes"] = info.rectify_passes;
+        d["inconsistent_after"] = info.inconsistent_after;
+        return py::make_tuple(out, d);
+      },
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("window_deg"), py::arg("min_selected"),
+      py::arg("middle_gap_deg"), py::arg("large_gap_deg"), py::arg("sky_default_deg"), py::arg("no_sky_deg"),
+      py::arg("building_default_deg"), py::arg("k"), py::arg("p"), py::arg("ele_bias_deg"),
+      py::arg("adjusted_weight"), py::arg("rectify_iterations"));
+  m.def(
+      "skymask_svm",
+      [](const Floats& az, const Floats& el, const Bools& los, float sigma_deg, float C, float anchor_step_deg,
+         float p_min) {
+        const auto pts = to_points(az, el, los);
+        skymask::SvmSkymaskParams prm;
+        prm.sigma_deg = sigma_deg;
+        prm.C = C;
+        prm.anchor_step_deg = anchor_step_deg;
+        prm.p_min = p_min;
+        auto est = std::make_unique<skymask::SvmEstimator>();
+        skymask::SvmSkymaskInfo info;
+        auto out = new_mask();
+        float* dst = out.mutable_data();
+        Status st;
+        {
+          py::gil_scoped_release release;
+          st = est->estimate(pts.data(), pts.size(), prm, dst, &info);
+        }
+        check(st, "skymask svm");
+        py::dict d;
+        d["los"] = info.los;
+        d["nlos"] = info.nlos;
+        d["anchors"] = info.anchors;
+        d["support_vectors"] = info.support_vectors;
+        d["iterations"] = info.iterations;
+        d["converged"] = info.converged;
+        return py::make_tuple(out, d);
+      },
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("sigma_deg"), py::arg("C"), py::arg("anchor_step_deg"),
+      py::arg("p_min"));
+  m.def(
+      "skymask_naive",
+      [](const Floats& az, const Floats& el, const Bools& los, float window_deg) {
+        const auto pts = to_points(az, el, los);
+        std::vector<skymask::SkyPoint> norm(pts.size());
+        check(skymask::normalise_points(pts.data(), pts.size(), norm.data(), norm.size()), "skymask naive");
+        auto out = new_mask();
+        skymask::naive_boundary(norm.data(), norm.size(), window_deg, out.mutable_data());
+        return out;
+      },
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("window_deg"));
+  m.def(
+      "periodic_spline",
+      [](const Floats& az, const Floats& value, const Floats& weight, double p) {
+        if (az.size() != value.size() || az.size() != weight.size()) throw py::value_error("lengths differ");
+        auto sp = std::make_unique<skymask::PeriodicSpline>();
+        auto out = new_mask();
+        check(sp->fit(az.data(), value.data(), weight.data(), static_cast<std::size_t>(az.size()), p, out.mutable_data()),
+              "periodic spline");
+        return out;
+      },
+      py::arg("az"), py::arg("value"), py::arg("weight"), py::arg("p"));
+  m.def("sky_visibility", [](const Floats& mask) {
+    if (mask.ndim() != 1 || mask.size() != static_cast<py::ssize_t>(kSkymaskBins))
+      throw py::value_error("a skymask has 360 elements");
+    return skymask::sky_visibility(mask.data());
+  });
+  m.attr("MAX_SKYMASK_POINTS") = kMaxSkymaskPoints;
+  m.attr("SKYMASK_BINS") = kSkymaskBins;
+}
+
+}  // namespace skyvis::bindings

@@ -1,0 +1,97 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Skymask and sky visibility from satellite visibility alone (papers 000 and 001).
+
+    import skyvis.skymask as sm
+    mask = sm.estimate(az_deg, el_deg, los, method="spline")   # (360,) boundary elevations [deg]
+    sm.sky_visibility(mask)                                     # fraction of the sky that is open
+
+Element i of a mask is the boundary elevation at azimuth i+1° (paper 000: az = 1°, …, 360°).
+``los`` is boolean: False for NLOS and for non-tracked satellites. Azimuths may be any value
+(wrapped); elevations must be finite and within [-90, 90] (below 0 counts as 0). Estimators run
+in the C++ core (include/skyvis/skymask/); parameters default to the papers' values.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from skyvis import _core
+
+METHODS = ("spline", "svm", "naive")
+
+#: Paper 000 parameters (skymask/spline_estimator.hpp).
+SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
+                       sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-6,
+                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5)
+#: Paper 001 parameters (skymask/svm_estimator.hpp).
+SVM_DEFAULTS = dict(sigma_deg=10.0, C=10.0, anchor_step_deg=15.0, p_min=0.7)
+#: The naive baseline: midpoint of the highest NLOS and lowest LOS within ±window_deg.
+NAIVE_DEFAULTS = dict(window_deg=15.0)
+
+
+def _points(az_deg: Any, el_deg: Any, los: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    az = np.asarray(az_deg, dtype=np.float64).ravel()
+    el = np.asarray(el_deg, dtype=np.float64).ravel()
+    lo = np.asarray(los).ravel()
+    if not (az.size == el.size == lo.size):
+        raise ValueError(f"az_deg, el_deg and los differ in length ({az.size}, {el.size}, {lo.size})")
+    if lo.dtype != bool:
+        if not np.all(np.isin(lo, (0, 1))):
+            raise ValueError("los must be boolean (True = LOS, False = NLOS or not tracked)")
+        lo = lo.astype(bool)
+    if not np.all(np.isfinite(az)):
+        raise ValueError("azimuth contains NaN or infinite values")
+    if not np.all(np.isfinite(el)):
+        raise ValueError("elevation contains NaN or infinite values")
+    if np.any(np.abs(el) > 90.0):
+        raise ValueError(f"elevation outside [-90, 90] degrees: {el[np.abs(el) > 90.0][:3].tolist()}")
+    return np.mod(az, 360.0).astype(np.float32), el.astype(np.float32), lo
+
+
+def _params(defaults: dict, given: dict, method: str) -> dict:
+    unknown = set(given) - set(defaults)
+    if unknown:
+        raise ValueError(f"unknown {method} parameters: {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(defaults)})")
+    return {**defaults, **given}
+
+
+def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: bool = False,
+             **params: Any):
+    """Skymask (360 boundary elevations [deg]) from satellite directions and visibility.
+
+    method "spline" (paper 000; parameters :data:`SPLINE_DEFAULTS`), "svm" (paper 001;
+    :data:`SVM_DEFAULTS`) or "naive" (the baseline). With ``info=True`` returns
+    ``(mask, details)``. Defined for every input: no LOS point gives 90° everywhere (no evidence
+    of sky), only LOS points an open sky."""
+    az, el, lo = _points(az_deg, el_deg, los)
+    if method == "spline":
+        p = _params(SPLINE_DEFAULTS, params, method)
+        mask, details = _core.skymask_spline(az, el, lo, **p)
+    elif method == "svm":
+        p = _params(SVM_DEFAULTS, params, method)
+        mask, details = _core.skymask_svm(az, el, lo, **p)
+    elif method == "naive":
+        p = _params(NAIVE_DEFAULTS, params, method)
+        mask, details = _core.skymask_naive(az, el, lo, **p), {}
+    else:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+    mask = np.asarray(mask, dtype=np.float64)
+    return (mask, details) if info else mask
+
+
+def sky_visibility(mask: Any) -> float:
+    """Fraction of the sky above the boundary: Σ (90° − b) / (90°·360°) (paper 000 eq. 8 as
+    DESIGN.md corrects it)."""
+    m = np.asarray(mask, dtype=np.float64).ravel()
+    if m.size != 360:
+        raise ValueError(f"a skymask has 360 elements, got {m.size}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError("skymask contains NaN or infinite values")
+    return float(np.sum(90.0 - np.clip(m, 0.0, 90.0)) / (90.0 * 360.0))
+
+
+def elevation_errors(estimated: Any, true: Any) -> np.ndarray:
+    """|Δelevation| per azimuth [deg] (paper 001 Tables 4–5)."""
+    return np.abs(np.asarray(estimated, dtype=np.float64) - np.asarray(true, dtype=np.float64))

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Skymask helpers; see skymask/skymask.hpp.
+#include "skyvis/skymask/skymask.hpp"
+
+#include <cmath>
+
+namespace skyvis::skymask {
+
+float azimuth_distance_deg(float a, float b) {
+  float d = std::fmod(std::fabs(a - b), 360.0f);
+  return d > 180.0f ? 360.0f - d : d;
+}
+
+Status normalise_points(const SkyPoint* in, std::size_t n, SkyPoint* out, std::size_t capacity) {
+  if (n > 0 && (in == nullptr || out == nullptr)) return Status::InvalidArgument;
+  if (n > capacity) return Status::CapacityExceeded;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float az = in[i].azimuth_deg, el = in[i].elevation_deg;
+    if (!std::isfinite(az) || !std::isfinite(el) || el > 90.0f || el < -90.0f) return Status::InvalidArgument;
+    float a = std::fmod(az, 360.0f);
+    if (a < 0.0f) a += 360.0f;
+    if (a >= 360.0f) a = 0.0f;
+    out[i].azimuth_deg = a;
+    out[i].elevation_deg = el < 0.0f ? 0.0f : el;
+    out[i].los = in[i].los;
+  }
+  return Status::Ok;
+}
+
+float sky_visibility(const float* mask) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) sum += 90.0 - static_cast<double>(mask[i]);
+  return static_cast<float>(sum / (90.0 * static_cast<double>(kSkymaskBins)));
+}
+
+void naive_boundary(const SkyPoint* points, std::size_t n, float window_deg, float* out) {
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) {
+    const float az = static_cast<float>(i + 1);
+    float hi_nlos = 0.0f, lo_los = 90.0f;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (azimuth_distance_deg(points[k].azimuth_deg, az) > window_deg) continue;
+      const float el = points[k].elevation_deg;
+      if (points[k].los) {
+        if (el < lo_los) lo_los = el;
+      } else if (el > hi_nlos) {
+        hi_nlos = el;
+      }
+    }
+    out[i] = 0.5f * (hi_nlos + lo_los);
+  }
+}
+
+}  // namespace skyvis::skymask

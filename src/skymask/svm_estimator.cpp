@@ -1,0 +1,102 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Paper 001 SVM skymask estimator; see skymask/svm_estimator.hpp.
+#include "skyvis/skymask/svm_estimator.hpp"
+
+#include <cmath>
+
+namespace skyvis::skymask {
+
+namespace {
+
+constexpr float kDegToRad = 0.017453292519943295f;
+constexpr int kElevations = 91;  ///< candidates el = 0, 1, …, 90° (eq. 9)
+/// Kernel terms below e^-16 (1e-7 of a support vector's weight) are not evaluated.
+constexpr float kMaxExponent = 16.0f;
+
+void embed(float az_deg, float el_deg, float* x) {
+  x[0] = std::cos(az_deg * kDegToRad);
+  x[1] = std::sin(az_deg * kDegToRad);
+  x[2] = el_deg * kDegToRad;
+}
+
+}  // namespace
+
+Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
+                              SvmSkymaskInfo* info_out) {
+  SvmSkymaskInfo info;
+  if (out == nullptr || !(params.sigma_deg > 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg > 0.0f) ||
+      params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f))
+    return Status::InvalidArgument;
+  Status st = normalise_points(points, n, points_, kMaxSkymaskPoints);
+  if (st != Status::Ok) return st;
+  const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / params.anchor_step_deg));
+  if (n + 2 * anchors > kMaxSvmPoints) return Status::CapacityExceeded;
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n; ++i, ++m) {
+    embed(points_[i].azimuth_deg, points_[i].elevation_deg, &X_[m * kFeatures]);
+    y_[m] = points_[i].los ? 1 : -1;
+    (points_[i].los ? info.los : info.nlos)++;
+  }
+  for (std::size_t a = 0; a < anchors; ++a) {  // eq. 10's hypothesised satellites
+    const float az = static_cast<float>(a) * params.anchor_step_deg;
+    embed(az, 90.0f, &X_[m * kFeatures]);
+    y_[m++] = 1;
+    embed(az, 0.0f, &X_[m * kFeatures]);
+    y_[m++] = -1;
+  }
+  info.anchors = static_cast<std::uint16_t>(2 * anchors);
+  const float sigma = params.sigma_deg * kDegToRad;
+  const float gamma = 1.0f / (2.0f * sigma * sigma);
+  st = trainer_.train(X_, y_, static_cast<int>(m), static_cast<int>(kFeatures), params.C, gamma, model_,
+                      /*standardize=*/false);
+  if (st != Status::Ok) return st;
+  info.support_vectors = static_cast<std::uint16_t>(model_.n_sv);
+  info.iterations = trainer_.iterations();
+  info.converged = trainer_.converged();
+
+  // r(az, el) = b + Σ_i c_i exp(−γ(2 − 2cos Δaz)) · exp(−γ (el − el_i)²): the azimuth factor
+  // once per column, the elevation factor by its recurrence over the 1° steps
+  // (g(e+δ) = g(e)·q(e), q(e+δ) = q(e)·exp(−2γδ²)) — two exponentials per vector and column.
+  const float delta = kDegToRad;
+  const float q_step = std::exp(-2.0f * gamma * delta * delta);
+  for (std::size_t col = 0; col < kSkymaskBins; ++col) {
+    const float az = static_cast<float>(col + 1) * kDegToRad;
+    const float ca = std::cos(az), sa = std::sin(az);
+    for (float& r : score_) r = model_.bias;
+    for (int i = 0; i < model_.n_sv; ++i) {
+      const float* s = model_.support_vectors[i];
+      const float chord = 2.0f - 2.0f * (ca * s[0] + sa * s[1]);  // 2 − 2cos Δaz
+      const float ea = gamma * chord;
+      if (ea > kMaxExponent) continue;
+      const float coef = model_.dual_coef[i] * std::exp(-ea);
+      const float d0 = -s[2];  // el = 0 minus the vector's elevation
+      float g = std::exp(-gamma * d0 * d0);
+      float q = std::exp(-gamma * (2.0f * d0 * delta + delta * delta));
+      for (int e = 0; e < kElevations; ++e) {
+        score_[e] += coef * g;
+        g *= q;
+        q *= q_step;
+      }
+    }
+    // Eqs. 10–11. As printed, eq. 10 gives p = 0 at the smallest |r|; its intent (DESIGN.md) is
+    // the opposite — candidates on the decision boundary weigh most: p = (max − |r|)/(max − min).
+    float lo = std::fabs(score_[0]), hi = lo;
+    for (int e = 1; e < kElevations; ++e) {
+      const float a = std::fabs(score_[e]);
+      lo = a < lo ? a : lo;
+      hi = a > hi ? a : hi;
+    }
+    float num = 0.0f, den = 0.0f;
+    for (int e = 0; e < kElevations; ++e) {
+      const float p = hi > lo ? (hi - std::fabs(score_[e])) / (hi - lo) : 1.0f;
+      if (p < params.p_min) continue;
+      num += static_cast<float>(e) * p;
+      den += p;
+    }
+    out[col] = den > 0.0f ? num / den : 0.0f;
+  }
+  if (info_out != nullptr) *info_out = info;
+  return Status::Ok;
+}
+
+}  // namespace skyvis::skymask

@@ -1,0 +1,144 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Skymask estimators (C++ core through skyvis.skymask): the periodic smoothing spline against a
+dense solve of the same normal equations, convergence to a known skyline with dense sky
+coverage, circular azimuth, and a defined result or a clear error for every degenerate input."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import skyvis.skymask as sm
+from skyvis import _core
+
+AZ = np.arange(1, 361)
+SKYLINE = 30 + 25 * np.sin(np.radians(AZ) * 2)  # 5°–55°, two buildings and two streets
+
+
+def dense_cyclic_spline(az, value, weight, p):
+    """Independent: the full 360×360 normal equations of paper 000 eq. 2 on the 1° circle."""
+    n = 360
+    A, b = np.zeros((n, n)), np.zeros(n)
+    for a, e, w in zip(az, value, weight):
+        u = (a - 1) % 360
+        j0 = int(np.floor(u)) % n
+        t = u - np.floor(u)
+        r = np.zeros(n)
+        r[j0] += 1 - t
+        r[(j0 + 1) % n] += t
+        A += w * np.outer(r, r)
+        b += w * e * r
+    D = np.zeros((n, n))
+    for j in range(n):
+        D[j, (j - 1) % n] += 1
+        D[j, j] -= 2
+        D[j, (j + 1) % n] += 1
+    A += (1 - p) / p * D.T @ D
+    return np.linalg.solve(A, b)
+
+
+@pytest.mark.parametrize("p", [1e-2, 1e-4, 1e-6, 1e-8])
+def test_periodic_spline_equals_the_dense_solve(p):
+    rng = np.random.default_rng(1)
+    az = rng.uniform(-30, 400, 25).astype(np.float32)
+    az[0] = 0.4  # between the last node (360°) and the first (1°): the wrap-around coupling
+    val = rng.uniform(0, 90, 25).astype(np.float32)
+    w = rng.uniform(1, 100, 25).astype(np.float32)
+    ours = np.asarray(_core.periodic_spline(az, val, w, p))
+    ref = dense_cyclic_spline(az.astype(float), val.astype(float), w.astype(float), p)
+    assert np.max(np.abs(ours - ref)) < 1e-4 * max(1.0, np.max(np.abs(ref)))
+
+
+def sampled_sky(n, seed):
+    rng = np.random.default_rng(seed)
+    az = rng.uniform(0, 360, n)
+    el = np.degrees(np.arcsin(rng.uniform(0, 1, n)))  # uniform over the hemisphere
+    return az, el, el > np.interp(az, AZ, SKYLINE, period=360)
+
+
+@pytest.mark.parametrize("method, limit_deg", [("spline", 3.0), ("naive", 4.0)])
+def test_estimate_converges_to_a_known_skyline_with_dense_coverage(method, limit_deg):
+    az, el, los = sampled_sky(300, 3)
+    est = sm.estimate(az, el, los, method=method)
+    assert est.shape == (360,)
+    assert np.mean(np.abs(est - SKYLINE)) < limit_deg
+    assert abs(sm.sky_visibility(est) - sm.sky_visibility(SKYLINE)) < 0.02
+
+
+def test_svm_estimate_follows_the_skyline():
+    az, el, los = sampled_sky(300, 3)
+    est = sm.estimate(az, el, los, method="svm")
+    # Paper 001 Table 4 scale (8.8–13.0°). With eq. 11's p ≥ 0.7 band the estimate sits a few
+    # degrees above the true boundary (the decision flattens on the LOS side); see DESIGN.md.
+    assert np.mean(np.abs(est - SKYLINE)) < 10.0
+    assert np.corrcoef(est, SKYLINE)[0, 1] > 0.6
+
+
+@pytest.mark.parametrize("method", ["spline", "svm", "naive"])
+def test_azimuth_is_circular(method):
+    # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°
+    # rotates the mask.
+    az, el, los = sampled_sky(120, 5)
+    a = sm.estimate(az, el, los, method=method)
+    b = sm.estimate(az + 360.0, el, los, method=method)
+    c = sm.estimate(az - 720.0, el, los, method=method)
+    np.testing.assert_allclose(a, b, atol=1e-3)
+    np.testing.assert_allclose(a, c, atol=1e-3)
+    r = sm.estimate(az + 90.0, el, los, method=method)
+    assert np.mean(np.abs(np.roll(a, 90) - r)) < 1.0
+
+
+@pytest.mark.parametrize("method", ["spline", "svm", "naive"])
+def test_degenerate_inputs_give_defined_results(method):
+    empty = sm.estimate([], [], [], method=method)
+    assert empty.shape == (360,) and np.all(np.isfinite(empty))
+    all_los = sm.estimate([10, 100, 200, 300, 350], [20, 30, 40, 50, 60], [True] * 5, method=method)
+    all_nlos = sm.estimate([10, 100, 200, 300, 350], [20, 30, 40, 50, 60], [False] * 5, method=method)
+    one = sm.estimate([45.0], [30.0], [True], method=method)
+    for m in (all_los, all_nlos, one):
+        assert m.shape == (360,) and np.all((m >= 0) & (m <= 90))
+    # Only LOS satellites: an open sky below them; only NLOS: more sky blocked than open.
+    assert sm.sky_visibility(all_los) > sm.sky_visibility(all_nlos)
+    if method != "svm":  # the SVM's boundary is smooth over its anchors, not forced below each LOS
+        assert np.all(all_los[[9, 99, 199, 299, 349]] <= np.array([20, 30, 40, 50, 60]) + 1.0)
+
+
+def test_spline_defaults_without_information():
+    mask, info = sm.estimate([], [], [], method="spline", info=True)
+    assert np.all(mask == 90.0)  # no LOS point: no evidence of sky (no_sky_deg)
+    assert info["sky_default"] and info["building_default"]
+    mask, info = sm.estimate([10, 100, 200, 300, 350], [20, 30, 40, 50, 60], [True] * 5, method="spline", info=True)
+    assert not info["sky_default"] and info["building_default"]
+    np.testing.assert_allclose(mask, 5.0, atol=1e-4)  # the building default: open sky
+
+
+@pytest.mark.parametrize("az, el, message", [
+    ([np.nan], [10.0], "azimuth"),
+    ([10.0], [np.nan], "elevation"),
+    ([10.0], [95.0], "outside"),
+    ([10.0, 20.0], [10.0], "differ"),
+])
+def test_bad_points_are_clear_errors(az, el, message):
+    with pytest.raises(ValueError, match=message):
+        sm.estimate(az, el, [True] * len(az))
+
+
+def test_bad_method_parameter_and_capacity():
+    with pytest.raises(ValueError, match="method"):
+        sm.estimate([1.0], [2.0], [True], method="magic")
+    with pytest.raises(ValueError, match="unknown spline parameters"):
+        sm.estimate([1.0], [2.0], [True], smoothness=3)
+    with pytest.raises(ValueError, match="invalid input"):
+        sm.estimate([1.0], [2.0], [True], p=2.0)
+    n = _core.MAX_SKYMASK_POINTS + 1
+    with pytest.raises(ValueError, match="SKYVIS_MAX_SKYMASK_POINTS"):
+        sm.estimate(np.zeros(n), np.ones(n), np.ones(n, bool))
+
+
+def test_sky_visibility_definition():
+    assert sm.sky_visibility(np.zeros(360)) == 1.0
+    assert sm.sky_visibility(np.full(360, 90.0)) == 0.0
+    assert sm.sky_visibility(np.full(360, 45.0)) == pytest.approx(0.5)
+    with pytest.raises(ValueError):
+        sm.sky_visibility(np.zeros(10))
+    # the core agrees
+    assert _core.sky_visibility(SKYLINE.astype(np.float32)) == pytest.approx(sm.sky_visibility(SKYLINE), abs=1e-6)
