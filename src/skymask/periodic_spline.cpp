@@ -71,6 +71,7 @@ bool PeriodicSpline::factorise() {
     band_[j][2] = l2;
     band_[j][1] = l1;
     band_[j][0] = std::sqrt(d);
+    inv_diag_[j] = 1.0 / band_[j][0];  // the solves multiply: a division costs ~20 cycles
   }
   return true;
 }
@@ -80,13 +81,13 @@ void PeriodicSpline::solve(double* x) const {
     double v = x[j];
     if (j >= 1) v -= band_[j][1] * x[j - 1];
     if (j >= 2) v -= band_[j][2] * x[j - 2];
-    x[j] = v / band_[j][0];
+    x[j] = v * inv_diag_[j];
   }
   for (std::size_t j = kN; j-- > 0;) {
     double v = x[j];
     if (j + 1 < kN) v -= band_[j + 1][1] * x[j + 1];
     if (j + 2 < kN) v -= band_[j + 2][2] * x[j + 2];
-    x[j] = v / band_[j][0];
+    x[j] = v * inv_diag_[j];
   }
 }
 
@@ -135,10 +136,10 @@ Status PeriodicSpline::fit(const float* az_deg, const float* value, const float*
   solve(work_);
   double G[4][4];
   for (int k = 0; k < 4; ++k) {
-    double col[kN] = {};
-    col[kCornerNodes[k]] = 1.0;
-    solve(col);
-    for (int r = 0; r < 4; ++r) G[r][k] = col[kCornerNodes[r]];
+    for (double& v : column_) v = 0.0;
+    column_[kCornerNodes[k]] = 1.0;
+    solve(column_);
+    for (int r = 0; r < 4; ++r) G[r][k] = column_[kCornerNodes[r]];
   }
   double M[4][4], r[4];
   for (int a = 0; a < 4; ++a) {

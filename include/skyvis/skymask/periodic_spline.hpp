@@ -19,7 +19,7 @@
 
 namespace skyvis::skymask {
 
-/// Scratch of one fit (~14 KB); construct once, reuse every epoch.
+/// Scratch of one fit (~20 KB); construct once, reuse every epoch.
 class PeriodicSpline {
  public:
   /// Fits n points (azimuth [deg, any value: wrapped], value, weight ≥ 0) and writes the 360
@@ -36,8 +36,10 @@ class PeriodicSpline {
   static constexpr std::size_t kN = kSkymaskBins;
   double band_[kN][3] = {};  ///< B: [j][0] = (j, j), [j][1] = (j, j−1), [j][2] = (j, j−2); then its factor
   double corner_[4][4] = {};  ///< couplings among nodes 0, 1, 358, 359 outside the band
+  double inv_diag_[kN] = {};  ///< 1 / the factor's diagonal
   double rhs_[kN] = {};
   double work_[kN] = {};
+  double column_[kN] = {};    ///< B⁻¹ e_k of the Woodbury correction
 };
 
 }  // namespace skyvis::skymask
