@@ -22,6 +22,10 @@ namespace {
 using Floats = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using Bools = py::array_t<bool, py::array::c_style | py::array::forcecast>;
 
+void check(Status st, const char* what);
+
+/// The points as the estimators take them: normalised (azimuth wrapped, elevation clamped at 0)
+/// and at most SKYVIS_MAX_SKYMASK_POINTS, the engine's capacity.
 std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, const Bools& los) {
   if (az.ndim() != 1 || el.ndim() != 1 || los.ndim() != 1 || az.size() != el.size() || az.size() != los.size())
     throw py::value_error("az_deg, el_deg and los must be 1-D arrays of the same length");
@@ -29,6 +33,7 @@ std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, con
   for (py::ssize_t i = 0; i < az.size(); ++i) {
     pts[static_cast<std::size_t>(i)] = skymask::SkyPoint{az.data()[i], el.data()[i], los.data()[i]};
   }
+  check(skymask::normalise_points(pts.data(), pts.size(), pts.data(), kMaxSkymaskPoints), "skymask points");
   return pts;
 }
 
@@ -122,10 +127,8 @@ void bind_skymask(py::module_& m) {
       "skymask_naive",
       [](const Floats& az, const Floats& el, const Bools& los, float window_deg) {
         const auto pts = to_points(az, el, los);
-        std::vector<skymask::SkyPoint> norm(pts.size());
-        check(skymask::normalise_points(pts.data(), pts.size(), norm.data(), norm.size()), "skymask naive");
         auto out = new_mask();
-        skymask::naive_boundary(norm.data(), norm.size(), window_deg, out.mutable_data());
+        skymask::naive_boundary(pts.data(), pts.size(), window_deg, out.mutable_data());
         return out;
       },
       py::arg("az"), py::arg("el"), py::arg("los"), py::arg("window_deg"));

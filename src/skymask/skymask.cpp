@@ -27,6 +27,15 @@ Status normalise_points(const SkyPoint* in, std::size_t n, SkyPoint* out, std::s
   return Status::Ok;
 }
 
+bool points_normalised(const SkyPoint* points, std::size_t n) {
+  if (n > 0 && points == nullptr) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float az = points[i].azimuth_deg, el = points[i].elevation_deg;
+    if (!(az >= 0.0f && az < 360.0f && el >= 0.0f && el <= 90.0f)) return false;  // also NaN
+  }
+  return true;
+}
+
 float sky_visibility(const float* mask) {
   double sum = 0.0;
   for (std::size_t i = 0; i < kSkymaskBins; ++i) sum += 90.0 - static_cast<double>(mask[i]);

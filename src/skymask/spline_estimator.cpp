@@ -28,7 +28,7 @@ float boundary_at(const float* mask, float az) {
 }
 
 bool params_valid(const SplineParams& p) {
-  return p.window_deg > 0.0f && p.window_deg <= 180.0f && p.min_selected >= 1 && p.middle_gap_deg > 0.0f &&
+  return p.window_deg >= 1.0f && p.window_deg <= 180.0f && p.min_selected >= 1 && p.middle_gap_deg > 0.0f &&
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
@@ -37,24 +37,24 @@ bool params_valid(const SplineParams& p) {
 
 }  // namespace
 
-std::size_t SplineEstimator::select(bool sky, const SplineParams& params) {
+std::size_t SplineEstimator::select(const SkyPoint* points, std::size_t n_points, bool sky,
+                                    const SplineParams& params) {
   // One satellite per window: the lowest LOS (sky) or the highest NLOS (building).
   const std::size_t windows = static_cast<std::size_t>(std::ceil(360.0f / params.window_deg));
   std::size_t n = 0;
-  for (std::size_t w = 0; w < windows && w < kMaxFit; ++w) {
+  for (std::size_t w = 0; w < windows && n < kSkymaskBins; ++w) {
     const float lo = static_cast<float>(w) * params.window_deg, hi = lo + params.window_deg;
     int best = -1;
-    for (std::size_t i = 0; i < n_points_; ++i) {
-      const SkyPoint& s = points_[i];
+    for (std::size_t i = 0; i < n_points; ++i) {
+      const SkyPoint& s = points[i];
       if (s.los != sky || s.azimuth_deg < lo || s.azimuth_deg >= hi) continue;
-      if (best < 0 || (sky ? s.elevation_deg < points_[best].elevation_deg
-                           : s.elevation_deg > points_[best].elevation_deg))
+      if (best < 0 || (sky ? s.elevation_deg < points[best].elevation_deg
+                           : s.elevation_deg > points[best].elevation_deg))
         best = static_cast<int>(i);
     }
     if (best < 0) continue;
-    fit_az_[n] = points_[best].azimuth_deg;
-    fit_el_[n] = points_[best].elevation_deg;
-    fit_w_[n] = outline_weight(sky, fit_el_[n], params.k);
+    selected_az_[n] = points[best].azimuth_deg;
+    selected_el_[n] = points[best].elevation_deg;
     ++n;
   }
   return n;  // ascending azimuth: windows are visited in order
@@ -62,43 +62,44 @@ std::size_t SplineEstimator::select(bool sky, const SplineParams& params) {
 
 std::size_t SplineEstimator::add_gap_points(bool sky, const SplineParams& params, std::size_t n_selected) {
   // Table 2 on the circle: the gap after selected point i runs to point i+1 (the last wraps
-  // to the first + 360°).
-  std::size_t n = n_selected;
+  // to the first + 360°). Virtual points go straight into the spline.
+  std::size_t added = 0;
   const float fill = sky ? params.sky_default_deg : params.building_default_deg;
   for (std::size_t i = 0; i < n_selected; ++i) {
-    const float a0 = fit_az_[i], e0 = fit_el_[i];
+    const float a0 = selected_az_[i], e0 = selected_el_[i];
     const bool last = i + 1 == n_selected;
-    const float a1 = last ? fit_az_[0] + 360.0f : fit_az_[i + 1], e1 = last ? fit_el_[0] : fit_el_[i + 1];
+    const float a1 = last ? selected_az_[0] + 360.0f : selected_az_[i + 1];
+    const float e1 = last ? selected_el_[0] : selected_el_[i + 1];
     const float gap = a1 - a0 > 0.0f ? a1 - a0 : 360.0f;
     if (gap < params.middle_gap_deg) continue;
     if (gap <= params.large_gap_deg) {
-      for (int m = 1; m <= 2 && n < kMaxFit; ++m, ++n) {
-        const float t = static_cast<float>(m) / 3.0f;
-        fit_az_[n] = a0 + t * gap;
-        fit_el_[n] = e0 + t * (e1 - e0);
-        fit_w_[n] = outline_weight(sky, fit_el_[n], params.k);
+      for (int m = 1; m <= 2; ++m, ++added) {
+        const float t = static_cast<float>(m) / 3.0f, el = e0 + t * (e1 - e0);
+        spline_.add(a0 + t * gap, el, outline_weight(sky, el, params.k));
       }
     } else {
       const int parts = static_cast<int>(std::ceil(gap / params.window_deg));
-      for (int m = 1; m < parts && n < kMaxFit; ++m, ++n) {
-        fit_az_[n] = a0 + gap * static_cast<float>(m) / static_cast<float>(parts);
-        fit_el_[n] = fill;
-        fit_w_[n] = outline_weight(sky, fill, params.k);
-      }
+      for (int m = 1; m < parts; ++m, ++added)
+        spline_.add(a0 + gap * static_cast<float>(m) / static_cast<float>(parts), fill,
+                    outline_weight(sky, fill, params.k));
     }
   }
-  return n;
+  return added;
 }
 
-Status SplineEstimator::outline(bool sky, const SplineParams& params, float* out, SplineInfo& info) {
-  const std::size_t selected = select(sky, params);
+Status SplineEstimator::outline(const SkyPoint* points, std::size_t n_points, bool sky, const SplineParams& params,
+                                float* out, SplineInfo& info) {
+  const std::size_t selected = select(points, n_points, sky, params);
   (sky ? info.sky_selected : info.building_selected) = static_cast<std::uint16_t>(selected);
   const float fallback = sky ? params.no_sky_deg : params.building_default_deg;
   bool use_default = selected < static_cast<std::size_t>(params.min_selected);
   if (!use_default) {
-    const std::size_t n = add_gap_points(sky, params, selected);
-    (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(n - selected);
-    const Status st = spline_.fit(fit_az_, fit_el_, fit_w_, n, params.p, out);
+    spline_.reset();
+    for (std::size_t i = 0; i < selected; ++i)
+      spline_.add(selected_az_[i], selected_el_[i], outline_weight(sky, selected_el_[i], params.k));
+    const std::size_t virtual_points = add_gap_points(sky, params, selected);
+    (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
+    const Status st = spline_.solve(params.p, out);
     if (st == Status::InvalidArgument) {
       use_default = true;  // every selected satellite has weight 0 (LOS at the zenith, NLOS at 0°)
     } else if (st != Status::Ok) {
@@ -116,14 +117,12 @@ Status SplineEstimator::outline(bool sky, const SplineParams& params, float* out
 Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                  SplineInfo* info_out) {
   SplineInfo info;
-  if (out == nullptr || !params_valid(params)) return Status::InvalidArgument;
-  const Status st = normalise_points(points, n, points_, kMaxSkymaskPoints);
-  if (st != Status::Ok) return st;
-  n_points_ = n;
-  for (std::size_t i = 0; i < n; ++i) (points_[i].los ? info.los : info.nlos)++;
+  if (out == nullptr || !params_valid(params) || !points_normalised(points, n)) return Status::InvalidArgument;
+  for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 
-  Status s = outline(true, params, sky_, info);
-  if (s == Status::Ok) s = outline(false, params, building_, info);
+  // The sky outline goes to out, the building outline to building_.
+  Status s = outline(points, n, true, params, out, info);
+  if (s == Status::Ok) s = outline(points, n, false, params, building_, info);
   if (s != Status::Ok) return s;
 
   // Eqs. 5–6 with the normalisation of DESIGN.md; no LOS: the sky outline, no NLOS: the building.
@@ -131,39 +130,36 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
                                : std::numeric_limits<float>::infinity();
   info.scene_weight = w;
   for (std::size_t i = 0; i < kSkymaskBins; ++i) {
-    if (info.los == 0) out[i] = sky_[i];
-    else if (info.nlos == 0) out[i] = building_[i];
-    else out[i] = (sky_[i] * w + building_[i] / w) / (w + 1.0f / w);
+    if (info.los == 0) continue;  // out holds the sky outline
+    if (info.nlos == 0) out[i] = building_[i];
+    else out[i] = (out[i] * w + building_[i] / w) / (w + 1.0f / w);
   }
 
-  // Eq. 7: refit until the classified satellites lie on their side of the boundary.
+  // Eq. 7: refit until the classified satellites lie on their side of the boundary: the
+  // boundary sampled every degree (weight k/10) plus every inconsistent satellite moved
+  // ele_bias to its side at adjusted_weight·k.
   for (int pass = 0; pass < params.rectify_iterations; ++pass) {
-    std::size_t m = 0;
-    for (std::size_t i = 0; i < kSkymaskBins; ++i, ++m) {
-      fit_az_[m] = static_cast<float>(i + 1);
-      fit_el_[m] = out[i];
-      fit_w_[m] = params.k / 10.0f;
-    }
+    spline_.reset();
+    for (std::size_t i = 0; i < kSkymaskBins; ++i) spline_.add_node(i, out[i], params.k / 10.0f);
     std::size_t inconsistent = 0;
-    for (std::size_t i = 0; i < n_points_ && m < kMaxFit; ++i) {
-      const SkyPoint& p = points_[i];
+    for (std::size_t i = 0; i < n; ++i) {
+      const SkyPoint& p = points[i];
       const float b = boundary_at(out, p.azimuth_deg);
       if (p.los ? p.elevation_deg >= b : p.elevation_deg <= b) continue;
       ++inconsistent;
-      fit_az_[m] = p.azimuth_deg;
-      fit_el_[m] = clamp_el(p.los ? p.elevation_deg - params.ele_bias_deg : p.elevation_deg + params.ele_bias_deg);
-      fit_w_[m] = params.adjusted_weight * params.k;
-      ++m;
+      spline_.add(p.azimuth_deg,
+                  clamp_el(p.los ? p.elevation_deg - params.ele_bias_deg : p.elevation_deg + params.ele_bias_deg),
+                  params.adjusted_weight * params.k);
     }
     if (inconsistent == 0) break;
-    const Status fs = spline_.fit(fit_az_, fit_el_, fit_w_, m, params.p, out);
+    const Status fs = spline_.solve(params.p, out);
     if (fs != Status::Ok) return fs;
     for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = clamp_el(out[i]);
     info.rectify_passes = static_cast<std::uint8_t>(pass + 1);
   }
   std::size_t still = 0;
-  for (std::size_t i = 0; i < n_points_; ++i) {
-    const SkyPoint& p = points_[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    const SkyPoint& p = points[i];
     const float b = boundary_at(out, p.azimuth_deg);
     still += p.los ? p.elevation_deg < b : p.elevation_deg > b;
   }

@@ -27,15 +27,14 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
   if (out == nullptr || !(params.sigma_deg > 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg > 0.0f) ||
       params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f))
     return Status::InvalidArgument;
-  Status st = normalise_points(points, n, points_, kMaxSkymaskPoints);
-  if (st != Status::Ok) return st;
+  if (!points_normalised(points, n)) return Status::InvalidArgument;
   const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / params.anchor_step_deg));
   if (n + 2 * anchors > kMaxSvmPoints) return Status::CapacityExceeded;
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i, ++m) {
-    embed(points_[i].azimuth_deg, points_[i].elevation_deg, &X_[m * kFeatures]);
-    y_[m] = points_[i].los ? 1 : -1;
-    (points_[i].los ? info.los : info.nlos)++;
+    embed(points[i].azimuth_deg, points[i].elevation_deg, &X_[m * kFeatures]);
+    y_[m] = points[i].los ? 1 : -1;
+    (points[i].los ? info.los : info.nlos)++;
   }
   for (std::size_t a = 0; a < anchors; ++a) {  // eq. 10's hypothesised satellites
     const float az = static_cast<float>(a) * params.anchor_step_deg;
@@ -47,7 +46,7 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
   info.anchors = static_cast<std::uint16_t>(2 * anchors);
   const float sigma = params.sigma_deg * kDegToRad;
   const float gamma = 1.0f / (2.0f * sigma * sigma);
-  st = trainer_.train(X_, y_, static_cast<int>(m), static_cast<int>(kFeatures), params.C, gamma, model_,
+  const Status st = trainer_.train(X_, y_, static_cast<int>(m), static_cast<int>(kFeatures), params.C, gamma, model_,
                       /*standardize=*/false);
   if (st != Status::Ok) return st;
   info.support_vectors = static_cast<std::uint16_t>(model_.n_sv);

@@ -9,7 +9,7 @@
 /// between the two nodes around az_i. The normal equations (p W + (1 − p) T) s = p W e have a
 /// cyclic pentadiagonal matrix: its band is factorised by Cholesky (the Toeplitz band of T is
 /// positive definite) and the four corner couplings are added back by the Woodbury identity
-/// (six banded solves, O(360)). Double precision: with p ~ 1e-6 the system spans ~10 decades.
+/// (three triangular passes, O(360)). Double precision: with p ~ 1e-6 the system spans ~10 decades.
 #pragma once
 
 #include <cstddef>
@@ -19,27 +19,38 @@
 
 namespace skyvis::skymask {
 
-/// Scratch of one fit (~20 KB); construct once, reuse every epoch.
+/// Scratch of one fit (~11 KB); construct once, reuse every epoch. Points go straight into the
+/// normal equations (reset, add…, solve), so callers keep no point lists.
 class PeriodicSpline {
  public:
-  /// Fits n points (azimuth [deg, any value: wrapped], value, weight ≥ 0) and writes the 360
-  /// node values to `out`. InvalidArgument when p is not in (0, 1], a value or weight is not
-  /// finite, or no weight is positive.
+  /// Clears the data terms for a new fit.
+  void reset();
+  /// Adds one point (azimuth [deg, any value: wrapped], value, weight ≥ 0); false (and nothing
+  /// added) when a value is not finite or the weight negative.
+  bool add(float az_deg, float value, float weight);
+  /// Adds a point exactly at node j (azimuth j+1°); ignored unless finite with weight > 0.
+  void add_node(std::size_t j, float value, float weight);
+  /// Solves for the points added since reset() and writes the 360 node values to `out`.
+  /// InvalidArgument when p is not in (0, 1] or no weight is positive.
+  [[nodiscard]] Status solve(double p, float* out);
+
+  /// reset, add every point, solve. InvalidArgument also for a non-finite or negative input.
   [[nodiscard]] Status fit(const float* az_deg, const float* value, const float* weight, std::size_t n, double p,
                            float* out);
 
  private:
   void add_coupling(std::size_t a, std::size_t b, double v);
   bool factorise();
-  void solve(double* x) const;  ///< x ← B⁻¹ x with the factorised band B
+  double forward_step(std::size_t j, double r, double x1, double x2) const;  ///< row j of L x = r
+  void backward_solve(double* x) const;  ///< x ← L⁻ᵀ x
 
   static constexpr std::size_t kN = kSkymaskBins;
-  double band_[kN][3] = {};  ///< B: [j][0] = (j, j), [j][1] = (j, j−1), [j][2] = (j, j−2); then its factor
+  /// B: [j][0] = (j, j), [j][1] = (j, j−1), [j][2] = (j, j−2); after factorise() the Cholesky
+  /// factor with [j][0] holding 1 / its diagonal (the solves multiply: a division is ~20 cycles).
+  double band_[kN][3] = {};
   double corner_[4][4] = {};  ///< couplings among nodes 0, 1, 358, 359 outside the band
-  double inv_diag_[kN] = {};  ///< 1 / the factor's diagonal
-  double rhs_[kN] = {};
-  double work_[kN] = {};
-  double column_[kN] = {};    ///< B⁻¹ e_k of the Woodbury correction
+  double x_[kN] = {};         ///< right-hand side p W e, then the solution
+  bool any_weight_ = false;
 };
 
 }  // namespace skyvis::skymask

@@ -25,6 +25,9 @@ struct SkyPoint {
 /// non-finite or out-of-range value, CapacityExceeded over `capacity`.
 [[nodiscard]] Status normalise_points(const SkyPoint* in, std::size_t n, SkyPoint* out, std::size_t capacity);
 
+/// True when every point is as normalise_points leaves it (the estimators' precondition).
+bool points_normalised(const SkyPoint* points, std::size_t n);
+
 /// Sky visibility of a skymask (DESIGN.md, paper 000 eq. 8 corrected): Σ (90° − b) / (90°·360°).
 float sky_visibility(const float* mask);
 

@@ -58,33 +58,28 @@ struct SplineInfo {
   std::uint16_t inconsistent_after = 0;                ///< satellites still on the wrong side
 };
 
-/// Scratch of one estimate (~30 KB with the spline); construct once, reuse.
+/// Scratch of one estimate (~18 KB with the spline); construct once, reuse.
 class SplineEstimator {
  public:
-  /// Estimates the skymask of n points into out[kSkymaskBins]. InvalidArgument for bad points
-  /// or parameters, CapacityExceeded over kMaxSkymaskPoints. Defined for every input: no LOS
-  /// point (none at all, or all NLOS) gives no_sky_deg (90°: no evidence of sky), only LOS points
-  /// give the building outline (building_default_deg where there is no NLOS: open sky).
+  /// Estimates the skymask of n normalised points (normalise_points: azimuth in [0, 360),
+  /// elevation in [0, 90]) into out[kSkymaskBins]. InvalidArgument for a point outside those
+  /// ranges or bad parameters. Defined for every input: no LOS point (none at all, or all NLOS)
+  /// gives no_sky_deg (90°: no evidence of sky), only LOS points give the building outline
+  /// (building_default_deg where there is no NLOS: open sky).
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                 SplineInfo* info = nullptr);
 
-  /// Eq. 2 fit of an outline from selected + virtual points (exposed for tests).
-  [[nodiscard]] Status outline(bool sky, const SplineParams& params, float* out, SplineInfo& info);
-
  private:
-  std::size_t select(bool sky, const SplineParams& params);
+  /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points.
+  [[nodiscard]] Status outline(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params,
+                               float* out, SplineInfo& info);
+  std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
   std::size_t add_gap_points(bool sky, const SplineParams& params, std::size_t n_selected);
 
   PeriodicSpline spline_;
-  SkyPoint points_[kMaxSkymaskPoints];
-  std::size_t n_points_ = 0;
-  // Fit input: selected and virtual points (≤ one per window plus the gap fillers), or the
-  // rectification's 360 boundary samples plus the adjusted satellites.
-  static constexpr std::size_t kMaxFit = kSkymaskBins + kMaxSkymaskPoints;
-  float fit_az_[kMaxFit] = {};
-  float fit_el_[kMaxFit] = {};
-  float fit_w_[kMaxFit] = {};
-  float sky_[kSkymaskBins] = {};
+  // The selected satellites of one outline (one per window, window ≥ 1°), ascending azimuth.
+  float selected_az_[kSkymaskBins] = {};
+  float selected_el_[kSkymaskBins] = {};
   float building_[kSkymaskBins] = {};
 };
 

@@ -41,6 +41,9 @@ struct SvmSkymaskInfo {
 /// Scratch (the SMO trainer and model, ~50 KB); construct once, reuse.
 class SvmEstimator {
  public:
+  /// Estimates the skymask of n normalised points (normalise_points) into out[kSkymaskBins].
+  /// InvalidArgument for a point outside the ranges or bad parameters, CapacityExceeded when
+  /// the points and anchors exceed kMaxSvmPoints.
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
                                 SvmSkymaskInfo* info = nullptr);
 
@@ -48,7 +51,6 @@ class SvmEstimator {
   static constexpr std::size_t kFeatures = 3;
   classify::SmoTrainer trainer_;
   classify::SvmTrainedModel model_;
-  SkyPoint points_[kMaxSkymaskPoints];
   float X_[kMaxSvmPoints * kFeatures] = {};
   std::int8_t y_[kMaxSvmPoints] = {};
   float score_[91] = {};
