@@ -53,6 +53,7 @@ add_library(skyvis_core
   src/classify/features.cpp
   src/classify/classifier.cpp
   src/skymask/skymask.cpp
+  src/skymask/accumulator.cpp
   src/skymask/periodic_spline.cpp
   src/skymask/spline_estimator.cpp
   src/skymask/svm_estimator.cpp

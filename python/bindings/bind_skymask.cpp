@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dtypes.hpp"
+#include "skyvis/skymask/accumulator.hpp"
 #include "skyvis/skymask/periodic_spline.hpp"
 #include "skyvis/skymask/skymask.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
@@ -148,6 +149,47 @@ void bind_skymask(py::module_& m) {
       throw py::value_error("a skymask has 360 elements");
     return skymask::sky_visibility(mask.data());
   });
+  py::class_<skymask::Accumulator>(m, "SkymaskAccumulator")
+      .def(py::init([](float window_s, float min_separation_deg, float motion_reset_m, int motion_confirm) {
+             auto acc = std::make_unique<skymask::Accumulator>();
+             skymask::AccumulatorParams prm;
+             prm.window_s = window_s;
+             prm.min_separation_deg = min_separation_deg;
+             prm.motion_reset_m = motion_reset_m;
+             prm.motion_confirm = motion_confirm;
+             check(acc->configure(prm), "skymask accumulator");
+             return acc;
+           }),
+           py::arg("window_s"), py::arg("min_separation_deg"), py::arg("motion_reset_m"), py::arg("motion_confirm"))
+      .def(
+          "add",
+          [](skymask::Accumulator& acc, double t_s, const Floats& az, const Floats& el, const Bools& los) {
+            const auto pts = to_points(az, el, los);
+            check(acc.add(t_s, pts.data(), pts.size()), "skymask accumulator");
+          },
+          py::arg("t_s"), py::arg("az"), py::arg("el"), py::arg("los"))
+      .def("update_position",
+           [](skymask::Accumulator& acc, double x, double y, double z) {
+             const double pos[3] = {x, y, z};
+             return acc.update_position(pos);
+           })
+      .def("clear", &skymask::Accumulator::clear)
+      .def("points",
+           [](const skymask::Accumulator& acc) {
+             const auto n = static_cast<py::ssize_t>(acc.size());
+             py::array_t<float> az(n), el(n);
+             py::array_t<bool> los(n);
+             for (py::ssize_t i = 0; i < n; ++i) {
+               const auto& p = acc.points()[i];
+               az.mutable_data()[i] = p.azimuth_deg;
+               el.mutable_data()[i] = p.elevation_deg;
+               los.mutable_data()[i] = p.los;
+             }
+             return py::make_tuple(az, el, los);
+           })
+      .def_property_readonly("size", &skymask::Accumulator::size)
+      .def_property_readonly("dropped_full", &skymask::Accumulator::dropped_full)
+      .def_property_readonly("motion_resets", &skymask::Accumulator::motion_resets);
   m.attr("MAX_SKYMASK_POINTS") = kMaxSkymaskPoints;
   m.attr("SKYMASK_BINS") = kSkymaskBins;
 }

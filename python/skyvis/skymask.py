@@ -81,6 +81,75 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     return (mask, details) if info else mask
 
 
+#: Temporal accumulation (skymask/accumulator.hpp).
+ACCUMULATOR_DEFAULTS = dict(window_s=900.0, min_separation_deg=1.0, motion_reset_m=30.0, motion_confirm=3)
+
+
+class Accumulator:
+    """Sky points of the last ``window_s`` seconds for a static or slowly moving receiver
+    (beyond papers 000/001, which estimate epoch by epoch)::
+
+        acc = Accumulator(window_s=900)
+        acc.add(t_s, az_deg, el_deg, los)      # every epoch
+        acc.update_position(xyz_m)             # optional: motion detection clears the window
+        mask = acc.estimate(method="spline")
+
+    A point within ``min_separation_deg`` of a stored one with the same label refreshes it; with
+    the other label it replaces it. When ``motion_confirm`` consecutive positions lie farther
+    than ``motion_reset_m`` from the window's anchor, the window is cleared. Runs in the C++ core
+    (capacity :data:`skyvis._core.MAX_SKYMASK_POINTS`; the oldest point goes first, counted in
+    :attr:`dropped_full`)."""
+
+    def __init__(self, **params: Any) -> None:
+        p = _params(ACCUMULATOR_DEFAULTS, params, "accumulator")
+        for key in ("window_s", "min_separation_deg", "motion_reset_m"):
+            if not (np.isfinite(p[key]) and p[key] >= 0):
+                raise ValueError(f"accumulator {key} must be finite and >= 0, not {p[key]!r}")
+        if int(p["motion_confirm"]) < 1:
+            raise ValueError(f"accumulator motion_confirm must be >= 1, not {p['motion_confirm']!r}")
+        self.params = p
+        self._acc = _core.SkymaskAccumulator(float(p["window_s"]), float(p["min_separation_deg"]),
+                                             float(p["motion_reset_m"]), int(p["motion_confirm"]))
+
+    def add(self, t_s: float, az_deg: Any, el_deg: Any, los: Any) -> None:
+        """Adds one epoch's points at time ``t_s`` [s]; an earlier time than the last starts over."""
+        if not np.isfinite(t_s):
+            raise ValueError(f"t_s must be finite, not {t_s!r}")
+        az, el, lo = _points(az_deg, el_deg, los)
+        self._acc.add(float(t_s), az, el, lo)
+
+    def update_position(self, xyz_m: Any) -> bool:
+        """Motion detection from a receiver position [m, any Cartesian frame]; True when the
+        window was cleared."""
+        x = np.asarray(xyz_m, dtype=np.float64).ravel()
+        if x.size != 3:
+            raise ValueError("a position has 3 coordinates")
+        return bool(self._acc.update_position(*x))
+
+    def clear(self) -> None:
+        self._acc.clear()
+
+    def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The stored points (az_deg, el_deg, los)."""
+        return self._acc.points()
+
+    def __len__(self) -> int:
+        return int(self._acc.size)
+
+    @property
+    def dropped_full(self) -> int:
+        return int(self._acc.dropped_full)
+
+    @property
+    def motion_resets(self) -> int:
+        return int(self._acc.motion_resets)
+
+    def estimate(self, method: str = "spline", info: bool = False, **params: Any):
+        """:func:`estimate` on the stored points."""
+        az, el, lo = self.points()
+        return estimate(az, el, lo, method=method, info=info, **params)
+
+
 def sky_visibility(mask: Any) -> float:
     """Fraction of the sky above the boundary: Σ (90° − b) / (90°·360°) (paper 000 eq. 8 as
     DESIGN.md corrects it)."""

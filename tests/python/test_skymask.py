@@ -142,3 +142,81 @@ def test_sky_visibility_definition():
         sm.sky_visibility(np.zeros(10))
     # the core agrees
     assert _core.sky_visibility(SKYLINE.astype(np.float32)) == pytest.approx(sm.sky_visibility(SKYLINE), abs=1e-6)
+
+
+def satellite_tracks(n_sats, seconds, seed):
+    """Independent synthetic constellation: satellites crossing the sky at ~0.5°/min (GNSS rate)
+    with their LOS state from SKYLINE."""
+    rng = np.random.default_rng(seed)
+    az0, el0 = rng.uniform(0, 360, n_sats), np.degrees(np.arcsin(rng.uniform(0.05, 1, n_sats)))
+    daz, delv = rng.uniform(-0.01, 0.01, n_sats), rng.uniform(-0.008, 0.008, n_sats)  # deg/s
+    for t in range(seconds):
+        az = (az0 + daz * t) % 360
+        el = np.clip(el0 + delv * t, 0, 90)
+        yield t, az, el, el > np.interp(az, AZ, SKYLINE, period=360)
+
+
+def test_accumulation_beats_the_single_epoch():
+    acc = sm.Accumulator(window_s=900)
+    for t, az, el, los in satellite_tracks(30, 900, 5):
+        acc.add(t, az, el, los)
+    single = sm.estimate(az, el, los, method="spline")
+    accumulated = acc.estimate(method="spline")
+    e_single, e_acc = np.mean(np.abs(single - SKYLINE)), np.mean(np.abs(accumulated - SKYLINE))
+    assert 30 < len(acc) <= _core.MAX_SKYMASK_POINTS and acc.dropped_full == 0
+    assert e_acc < 0.7 * e_single, (e_acc, e_single)
+
+
+def test_accumulator_window_thinning_and_labels():
+    acc = sm.Accumulator(window_s=10)
+    for t in range(5):  # the same direction every epoch: one point, refreshed
+        acc.add(t, [100.0], [40.0], [True])
+    assert len(acc) == 1
+    acc.add(5, [100.3], [40.2], [False])  # within 1°, other label: replaces
+    assert len(acc) == 1 and not acc.points()[2][0]
+    acc.add(6, [200.0], [20.0], [True])
+    assert len(acc) == 2
+    acc.add(17, [300.0], [10.0], [True])  # 100° last seen at 5 s, 200° at 6 s: both expired
+    az, _, _ = acc.points()
+    assert list(az) == [300.0]
+    acc.add(3, [10.0], [10.0], [True])  # time went back: a new recording
+    assert list(acc.points()[0]) == [10.0]
+    zero = sm.Accumulator(window_s=0)
+    zero.add(0, [10.0, 20.0], [10.0, 20.0], [True, True])
+    zero.add(1, [30.0], [30.0], [False])
+    assert list(zero.points()[0]) == [30.0]
+
+
+def test_accumulator_motion_reset_needs_consecutive_positions():
+    acc = sm.Accumulator(window_s=900, motion_reset_m=30, motion_confirm=3)
+    acc.add(0, [10.0, 50.0], [10.0, 50.0], [False, True])
+    assert not acc.update_position([0, 0, 0])
+    assert not acc.update_position([80, 0, 0])  # one urban jump
+    assert not acc.update_position([5, 0, 0])
+    assert len(acc) == 2
+    assert [acc.update_position([60, 0, 0]) for _ in range(3)] == [False, False, True]
+    assert len(acc) == 0 and acc.motion_resets == 1
+    assert not acc.update_position([70, 0, 0])  # the anchor moved with the receiver
+
+
+def test_accumulator_capacity_drops_the_oldest_and_counts():
+    acc = sm.Accumulator(window_s=1e6, min_separation_deg=0.5)
+    cap = _core.MAX_SKYMASK_POINTS
+    for t in range(cap + 10):
+        acc.add(t, [float(t % 360)], [10.0 + 60.0 * (t // 360)], [True])
+    assert len(acc) == cap and acc.dropped_full == 10
+    assert 0.0 not in acc.points()[0]  # the first point went first
+
+
+@pytest.mark.parametrize("params, message", [
+    (dict(window_s=-1), "window_s"), (dict(motion_confirm=0), "motion_confirm"),
+    (dict(window=3), "unknown accumulator parameters"), (dict(min_separation_deg=float("nan")), "min_separation"),
+])
+def test_accumulator_bad_parameters(params, message):
+    with pytest.raises(ValueError, match=message):
+        sm.Accumulator(**params)
+    acc = sm.Accumulator()
+    with pytest.raises(ValueError, match="elevation"):
+        acc.add(0, [1.0], [float("nan")], [True])
+    with pytest.raises(ValueError, match="t_s"):
+        acc.add(float("nan"), [1.0], [1.0], [True])

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Temporal accumulation of satellite directions for the skymask (beyond papers 000 and
+///        001, which estimate epoch by epoch): a static or slowly moving receiver keeps the sky
+///        points of the last `window_s` seconds, so the slow satellite tracks of 15 minutes give
+///        the azimuth coverage a single epoch lacks.
+///
+/// Thinning: a new point within `min_separation_deg` (on the sky: Δel and Δaz·cos el) of a stored
+/// point with the same label only refreshes that point's time; with the other label it replaces
+/// it (the newer evidence wins). Otherwise it is stored; when full, the oldest point is dropped
+/// and counted. Points older than the window are dropped at every add.
+/// Motion: positions (any Cartesian frame, metres) are compared with the window's anchor; when
+/// `motion_confirm` consecutive positions lie farther than `motion_reset_m`, the receiver has
+/// moved — the window is cleared and the anchor moves there. Consecutive positions are required
+/// because urban fixes jump by tens of metres without the receiver moving.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "skyvis/config.hpp"
+#include "skyvis/skymask/skymask.hpp"
+#include "skyvis/status.hpp"
+
+namespace skyvis::skymask {
+
+struct AccumulatorParams {
+  float window_s = 900.0f;          ///< keep points this long (0: only the newest epoch)
+  float min_separation_deg = 1.0f;  ///< thinning distance on the sky
+  float motion_reset_m = 30.0f;     ///< moved farther than this from the anchor → reset
+  int motion_confirm = 3;           ///< … for this many consecutive positions
+};
+
+class Accumulator {
+ public:
+  /// InvalidArgument for a negative or non-finite window / separation / distance, confirm < 1.
+  [[nodiscard]] Status configure(const AccumulatorParams& params);
+  const AccumulatorParams& params() const { return params_; }
+
+  /// Clears the points and the anchor (counters stay).
+  void clear();
+
+  /// Adds one epoch's points at time t_s [s, any origin, non-decreasing]. A time earlier than
+  /// the newest stored one clears the window first (a new recording). Points must be normalised
+  /// (normalise_points); InvalidArgument otherwise (nothing added).
+  [[nodiscard]] Status add(double t_s, const SkyPoint* points, std::size_t n);
+
+  /// Motion detection from a receiver position [m]; true when it cleared the window.
+  bool update_position(const double position_m[3]);
+
+  const SkyPoint* points() const { return points_; }
+  std::size_t size() const { return n_; }
+  std::uint32_t dropped_full() const { return dropped_full_; }  ///< oldest points dropped at capacity
+  std::uint32_t motion_resets() const { return motion_resets_; }
+
+ private:
+  void expire(double t_s);
+  void erase(std::size_t i);
+
+  AccumulatorParams params_;
+  SkyPoint points_[kMaxSkymaskPoints];
+  float age_base_s_[kMaxSkymaskPoints] = {};  ///< time of each point relative to base_s_
+  std::size_t n_ = 0;
+  double base_s_ = 0.0;  ///< time origin of age_base_s_ (float offsets keep the table small)
+  double newest_s_ = 0.0;
+  bool have_time_ = false;
+  double anchor_m_[3] = {0, 0, 0};
+  bool have_anchor_ = false;
+  int away_count_ = 0;
+  std::uint32_t dropped_full_ = 0, motion_resets_ = 0;
+};
+
+}  // namespace skyvis::skymask
