@@ -54,6 +54,7 @@ add_library(skyvis_core
   src/classify/classifier.cpp
   src/skymask/skymask.cpp
   src/skymask/accumulator.cpp
+  src/skymask/skymask_stage.cpp
   src/skymask/periodic_spline.cpp
   src/skymask/spline_estimator.cpp
   src/skymask/svm_estimator.cpp

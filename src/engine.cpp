@@ -89,6 +89,8 @@ double tow_difference_s(double a, double b) {
 
 Engine::Engine(const EngineConfig& config) : config_(config), position_(config.position) {
   classify_.configure(config.classify);
+  // Invalid accumulator parameters keep the defaults; bindings and tools validate first.
+  (void)skymask_.configure(config.skymask);
 }
 
 void Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {
@@ -316,6 +318,7 @@ void Engine::process_epoch() {
     result_.solution.mode = SolverMode::WlsNe;
   }
   classify_.label_satellites(result_, pc.solver.elevation_mask_deg);
+  skymask_.process(result_);
 }
 
 }  // namespace skyvis

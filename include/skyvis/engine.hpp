@@ -17,6 +17,7 @@
 #include "skyvis/epoch_result.hpp"
 #include "skyvis/nav/ephemeris_store.hpp"
 #include "skyvis/nav/nav_decoder.hpp"
+#include "skyvis/skymask/skymask_stage.hpp"
 #include "skyvis/solve/position_stage.hpp"
 #include "skyvis/subframe_sink.hpp"
 #include "skyvis/ubx/messages.hpp"
@@ -41,6 +42,8 @@ struct EngineConfig {
   solve::PositionConfig position;
   /// LOS/NLOS classification (stage 3); mode WlsNe leaves the NLOS satellites out of the fix.
   classify::ClassifyConfig classify;
+  /// Skymask and sky visibility (stage 5) from the labelled satellites.
+  skymask::SkymaskConfig skymask;
 };
 
 class Engine : private ubx::FrameHandler {
@@ -73,6 +76,14 @@ class Engine : private ubx::FrameHandler {
   /// Changes the classification settings between epochs.
   void set_classify_config(const classify::ClassifyConfig& config) { classify_.configure(config); }
   const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
+  /// Changes the skymask settings between epochs (InvalidArgument: nothing changed).
+  [[nodiscard]] Status set_skymask_config(const skymask::SkymaskConfig& config) { return skymask_.configure(config); }
+  const skymask::SkymaskConfig& skymask_config() const { return skymask_.config(); }
+  /// Scratch for skymask::Method::Svm (caller-owned, see SkymaskStage::set_svm_estimator).
+  void set_skymask_svm_estimator(skymask::SvmEstimator* estimator) { skymask_.set_svm_estimator(estimator); }
+  /// Extra sky points per epoch (LEO, …); nullptr removes the source.
+  void set_sky_point_source(skymask::SkyPointSource* source) { skymask_.set_source(source); }
+  const skymask::SkymaskStage& skymask_stage() const { return skymask_; }
   /// Installs the SVM of Method::Svm (see ClassifyStage::set_svm_model).
   [[nodiscard]] Status set_svm_model(const classify::SvmModelFile& file, classify::SvmParseError& why) {
     return classify_.set_svm_model(file, why);
@@ -103,6 +114,7 @@ class Engine : private ubx::FrameHandler {
   nav::NavDecoder nav_decoder_{ephemerides_};
   solve::PositionStage position_;
   classify::ClassifyStage classify_;
+  skymask::SkymaskStage skymask_;
   bool include_[kMaxMeasurements] = {};  ///< WLS-NE: measurement used in the final solve
 
   // Scratch for the decoders: one of each message, reused.

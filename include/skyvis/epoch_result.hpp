@@ -10,6 +10,7 @@
 
 #include "skyvis/config.hpp"
 #include "skyvis/fixed_vector.hpp"
+#include "skyvis/skymask/skymask_output.hpp"
 #include "skyvis/solution.hpp"
 #include "skyvis/ubx/messages.hpp"
 
@@ -107,6 +108,7 @@ struct EpochResult {
   Solution solution;          ///< skyvis' own fix (positioning stage)
   FixedVector<SatelliteRow, kMaxSkySatellites> sats;
   std::uint16_t dropped_sky_satellites = 0;  ///< satellites over kMaxSkySatellites this epoch
+  skymask::SkymaskOutput skymask;  ///< stage 5 (skymask/skymask_stage.hpp)
   bool has_sky_view = false;  ///< NAV-SAT of this epoch present
   ubx::NavSat sky_view;
 };

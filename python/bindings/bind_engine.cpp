@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <array>
 #include <string>
 #include <tuple>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "dtypes.hpp"
+#include "skymask_params.hpp"
 #include "skyvis/engine.hpp"
 #include "skyvis/nav/rinex_nav.hpp"
 #include "skyvis/nav/satellite_prediction.hpp"
@@ -176,10 +178,77 @@ py::dict epoch_dict(const EpochResult& e) {
   } else {
     d["receiver_clock"] = py::none();
   }
+  const skymask::SkymaskOutput& sk = e.skymask;
+  if (sk.valid) {
+    py::array_t<float> mask(static_cast<py::ssize_t>(kSkymaskBins));
+    std::copy(sk.mask_deg, sk.mask_deg + kSkymaskBins, mask.mutable_data());
+    d["skymask"] = mask;
+    d["sky_visibility"] = sk.sky_visibility;
+  } else {
+    d["skymask"] = py::none();
+    d["sky_visibility"] = py::none();
+  }
+  py::dict info;
+  info["method"] = skymask::method_name(sk.method);
+  info["status"] = status_name(sk.status);
+  info["points"] = sk.points;
+  info["epoch_points"] = sk.epoch_points;
+  info["side_points"] = sk.side_points;
+  d["skymask_info"] = info;
   d["sky_view"] = e.has_sky_view ? py::object(to_array(e.sky_view.svs.data(), e.sky_view.svs.size()))
                                  : py::object(py::none());
   return d;
 }
+
+/// Side input of the skymask stage backed by a Python callable
+/// fn(week, tow, rx_ecef_m or None) -> (az_deg, el_deg, los) arrays or None. Called inside
+/// feed(), which runs without the GIL, so it takes the GIL. The core is built without
+/// exceptions: nothing may unwind through it, so a failure is kept (and the source stops) until
+/// take_error() hands it to the caller after feed().
+class PySkyPointSource final : public skymask::SkyPointSource {
+ public:
+  explicit PySkyPointSource(py::function fn) : fn_(std::move(fn)) {}
+  void add_points(std::uint16_t week, double tow_s, const double* rx, skymask::Accumulator& into) override {
+    py::gil_scoped_acquire gil;
+    if (!error_.empty()) return;
+    try {
+      add(week, tow_s, rx, into);
+    } catch (py::error_already_set& e) {
+      error_ = e.what();
+    } catch (const std::exception& e) {
+      error_ = e.what();
+    }
+  }
+  /// The first failure since the last call ("" when none).
+  std::string take_error() {
+    std::string e;
+    e.swap(error_);
+    return e;
+  }
+
+ private:
+  void add(std::uint16_t week, double tow_s, const double* rx, skymask::Accumulator& into) {
+    py::object pos = rx != nullptr ? py::object(py::make_tuple(rx[0], rx[1], rx[2])) : py::object(py::none());
+    py::object got = fn_(week, tow_s, pos);
+    if (got.is_none()) return;
+    auto t = got.cast<py::tuple>();
+    if (t.size() != 3) throw py::value_error("sky point source must return (az_deg, el_deg, los)");
+    auto az = py::array_t<float, py::array::forcecast>(t[0]);
+    auto el = py::array_t<float, py::array::forcecast>(t[1]);
+    auto los = py::array_t<bool, py::array::forcecast>(t[2]);
+    if (az.size() != el.size() || az.size() != los.size())
+      throw py::value_error("sky point source: az_deg, el_deg and los differ in length");
+    for (py::ssize_t i = 0; i < az.size(); ++i) {
+      skymask::SkyPoint p{az.data()[i], el.data()[i], los.data()[i]};
+      if (skymask::normalise_points(&p, 1, &p, 1) != Status::Ok)
+        throw py::value_error("sky point source: non-finite or out-of-range azimuth/elevation");
+      (void)into.add_point(p);
+    }
+  }
+
+  py::function fn_;
+  std::string error_;
+};
 
 py::list to_list(CollectingSink& sink) {
   py::list out;
@@ -190,6 +259,8 @@ py::list to_list(CollectingSink& sink) {
 }  // namespace
 
 void bind_engine(py::module_& m) {
+  py::class_<skymask::SvmEstimator>(m, "SkymaskSvmScratch").def(py::init<>());
+  py::class_<PySkyPointSource>(m, "SkyPointSource").def("take_error", &PySkyPointSource::take_error);
   py::class_<Engine>(m, "Engine")
       .def(py::init([](bool enabled, int mode, int weighting, double elevation_mask_deg, int systems,
                        bool raim, double raim_alpha, int max_exclusions, bool ionosphere,
@@ -225,6 +296,35 @@ void bind_engine(py::module_& m) {
            py::arg("ionosphere") = true, py::arg("troposphere") = true, py::arg("classifier") = 1,
            py::arg("cn0_threshold") = 35.0f,
            py::arg("cn0_thresholds") = std::vector<std::tuple<int, int, float>>{})
+      .def(
+          "set_skymask",
+          [](Engine& self, int method, const py::dict& spline, const py::dict& svm, const py::dict& accumulate) {
+            skymask::SkymaskConfig c;
+            c.method = static_cast<skymask::Method>(method);
+            c.spline = spline_params(spline);
+            c.svm = svm_params(svm);
+            c.accumulate = accumulator_params(accumulate);
+            if (self.set_skymask_config(c) != Status::Ok) throw py::value_error("invalid skymask accumulator parameters");
+          },
+          py::arg("method"), py::arg("spline"), py::arg("svm"), py::arg("accumulate"),
+          "Skymask stage settings (method 0 off, 1 spline, 2 svm; parameter dicts as skyvis.skymask's defaults).")
+      .def(
+          "set_skymask_svm_scratch", [](Engine& self, skymask::SvmEstimator* est) { self.set_skymask_svm_estimator(est); },
+          py::arg("scratch").none(true), py::keep_alive<1, 2>(),
+          "Scratch of the SVM skymask method (SkymaskSvmScratch); the engine keeps it alive.")
+      .def(
+          "set_sky_point_source",
+          [](Engine& self, py::object fn) {
+            if (fn.is_none()) {
+              self.set_sky_point_source(nullptr);
+              return py::object(py::none());
+            }
+            auto src = std::make_unique<PySkyPointSource>(fn.cast<py::function>());
+            self.set_sky_point_source(src.get());
+            return py::cast(std::move(src));  // kept alive with the engine (keep_alive<1, 0>)
+          },
+          py::arg("fn").none(true), py::keep_alive<1, 0>(),
+          "Side input of extra sky points per epoch (see PySkyPointSource).")
       .def(
           "set_svm_model",
           [](Engine& self, const std::string& text) {

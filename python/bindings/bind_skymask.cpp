@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dtypes.hpp"
+#include "skymask_params.hpp"
 #include "skyvis/skymask/accumulator.hpp"
 #include "skyvis/skymask/periodic_spline.hpp"
 #include "skyvis/skymask/skymask.hpp"
@@ -54,23 +55,9 @@ py::array_t<float> new_mask() { return py::array_t<float>(static_cast<py::ssize_
 void bind_skymask(py::module_& m) {
   m.def(
       "skymask_spline",
-      [](const Floats& az, const Floats& el, const Bools& los, float window_deg, int min_selected, float middle_gap_deg,
-         float large_gap_deg, float sky_default_deg, float no_sky_deg, float building_default_deg, float k, double p,
-         float ele_bias_deg, float adjusted_weight, int rectify_iterations) {
+      [](const Floats& az, const Floats& el, const Bools& los, const py::dict& params) {
         const auto pts = to_points(az, el, los);
-        skymask::SplineParams prm;
-        prm.window_deg = window_deg;
-        prm.min_selected = min_selected;
-        prm.middle_gap_deg = middle_gap_deg;
-        prm.large_gap_deg = large_gap_deg;
-        prm.sky_default_deg = sky_default_deg;
-        prm.no_sky_deg = no_sky_deg;
-        prm.building_default_deg = building_default_deg;
-        prm.k = k;
-        prm.p = p;
-        prm.ele_bias_deg = ele_bias_deg;
-        prm.adjusted_weight = adjusted_weight;
-        prm.rectify_iterations = rectify_iterations;
+        const skymask::SplineParams prm = spline_params(params);
         auto est = std::make_unique<skymask::SplineEstimator>();
         skymask::SplineInfo info;
         auto out = new_mask();
@@ -89,20 +76,12 @@ void bind_skymask(py::module_& m) {
         d["inconsistent_after"] = info.inconsistent_after;
         return py::make_tuple(out, d);
       },
-      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("window_deg"), py::arg("min_selected"),
-      py::arg("middle_gap_deg"), py::arg("large_gap_deg"), py::arg("sky_default_deg"), py::arg("no_sky_deg"),
-      py::arg("building_default_deg"), py::arg("k"), py::arg("p"), py::arg("ele_bias_deg"),
-      py::arg("adjusted_weight"), py::arg("rectify_iterations"));
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
   m.def(
       "skymask_svm",
-      [](const Floats& az, const Floats& el, const Bools& los, float sigma_deg, float C, float anchor_step_deg,
-         float p_min) {
+      [](const Floats& az, const Floats& el, const Bools& los, const py::dict& params) {
         const auto pts = to_points(az, el, los);
-        skymask::SvmSkymaskParams prm;
-        prm.sigma_deg = sigma_deg;
-        prm.C = C;
-        prm.anchor_step_deg = anchor_step_deg;
-        prm.p_min = p_min;
+        const skymask::SvmSkymaskParams prm = svm_params(params);
         auto est = std::make_unique<skymask::SvmEstimator>();
         skymask::SvmSkymaskInfo info;
         auto out = new_mask();
@@ -122,8 +101,7 @@ void bind_skymask(py::module_& m) {
         d["converged"] = info.converged;
         return py::make_tuple(out, d);
       },
-      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("sigma_deg"), py::arg("C"), py::arg("anchor_step_deg"),
-      py::arg("p_min"));
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
   m.def(
       "skymask_naive",
       [](const Floats& az, const Floats& el, const Bools& los, float window_deg) {
@@ -150,17 +128,12 @@ void bind_skymask(py::module_& m) {
     return skymask::sky_visibility(mask.data());
   });
   py::class_<skymask::Accumulator>(m, "SkymaskAccumulator")
-      .def(py::init([](float window_s, float min_separation_deg, float motion_reset_m, int motion_confirm) {
+      .def(py::init([](const py::dict& params) {
              auto acc = std::make_unique<skymask::Accumulator>();
-             skymask::AccumulatorParams prm;
-             prm.window_s = window_s;
-             prm.min_separation_deg = min_separation_deg;
-             prm.motion_reset_m = motion_reset_m;
-             prm.motion_confirm = motion_confirm;
-             check(acc->configure(prm), "skymask accumulator");
+             check(acc->configure(accumulator_params(params)), "skymask accumulator");
              return acc;
            }),
-           py::arg("window_s"), py::arg("min_separation_deg"), py::arg("motion_reset_m"), py::arg("motion_confirm"))
+           py::arg("params"))
       .def(
           "add",
           [](skymask::Accumulator& acc, double t_s, const Floats& az, const Floats& el, const Bools& los) {

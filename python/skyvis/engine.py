@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -27,6 +27,8 @@ MODES = ("ls", "wls", "wls-ne")
 WEIGHTINGS = ("elevation", "cn0-elevation")
 #: LOS/NLOS classifiers (C++ classify::Method order).
 CLASSIFIERS = ("none", "cn0", "svm")
+#: Skymask estimators (C++ skymask::Method order).
+SKYMASK_METHODS = ("off", "spline", "svm")
 #: The SVM model shipped with the package (trained by tools/train_classifier.py).
 DEFAULT_SVM_MODEL = Path(__file__).with_name("data") / "los_nlos_svm.txt"
 
@@ -52,6 +54,9 @@ class EpochResult:
     from a valid ephemeris above the horizon (``tracked`` 0). Fields that no stage has filled
     are NaN and ``label`` is -1. ``solution`` is skyvis' own fix (``solution["fix"]``; when
     False, ``solution["reason"]`` says why); ``receiver`` is the receiver's own NAV-PVT fix.
+    ``skymask`` (360 boundary elevations [deg], element i at azimuth i+1°) and
+    ``sky_visibility`` [0, 1] come from the skymask stage (None when it is off or has no
+    labelled satellite); ``skymask_info`` says how many points it used.
     """
 
     sequence: int
@@ -68,6 +73,9 @@ class EpochResult:
     dropped_sky_satellites: int
     receiver: Optional[dict]
     receiver_clock: Optional[dict]
+    skymask: Optional[np.ndarray]
+    sky_visibility: Optional[float]
+    skymask_info: dict
     sky_view: Optional[np.ndarray]
 
     @classmethod
@@ -116,6 +124,10 @@ class Engine:
         cn0_threshold: float = 35.0,
         cn0_thresholds: Optional[dict] = None,
         svm_model: Any = None,
+        skymask: str = "spline",
+        skymask_params: Optional[dict] = None,
+        skymask_window_s: float = 0.0,
+        skymask_accumulate: Optional[dict] = None,
     ) -> None:
         """Positioning options (the C++ PositionConfig): ``mode`` "ls" (equal weights), "wls" or
         "wls-ne" (WLS without the satellites classified NLOS; the fix keeps them when too few
@@ -126,7 +138,13 @@ class Engine:
 
         LOS/NLOS classification: ``classifier`` "cn0" (NLOS below ``cn0_threshold`` dB-Hz, per
         signal from ``cn0_thresholds`` {(gnssId, sigId): dB-Hz}), "svm" (``svm_model``: a model
-        file path or a fitted :class:`skyvis.svm.SVC`; default the packaged model) or "none"."""
+        file path or a fitted :class:`skyvis.svm.SVC`; default the packaged model) or "none".
+
+        Skymask (every epoch, from the labelled satellites; non-tracked ones are NLOS):
+        ``skymask`` "spline" (paper 000), "svm" (paper 001) or "off"; ``skymask_params`` the
+        chosen estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` /
+        ``SVM_DEFAULTS``); ``skymask_window_s`` > 0 accumulates the satellites of that many
+        seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`)."""
         if classifier not in CLASSIFIERS:
             raise ValueError(f"classifier must be one of {', '.join(CLASSIFIERS)}, not {classifier!r}")
         if mode == "wls-ne" and classifier == "none":
@@ -148,6 +166,8 @@ class Engine:
                             systems=systems, raim=raim, raim_alpha=raim_alpha,
                             max_exclusions=max_exclusions, ionosphere=ionosphere,
                             troposphere=troposphere, positioning=positioning)
+        self._skymask_svm_scratch = None
+        self._sky_source = None
         self._core = _core.Engine(
             enabled=positioning, mode=MODES.index(mode), weighting=WEIGHTINGS.index(weighting),
             elevation_mask_deg=float(elevation_mask_deg), systems=systems_mask(systems), raim=raim,
@@ -157,6 +177,37 @@ class Engine:
         self.options.update(classifier=classifier, cn0_threshold=cn0_threshold)
         if classifier == "svm":
             self.set_svm_model(DEFAULT_SVM_MODEL if svm_model is None else svm_model)
+        self.set_skymask(skymask, skymask_params, skymask_window_s, skymask_accumulate)
+
+    def set_skymask(self, method: str = "spline", params: Optional[dict] = None, window_s: float = 0.0,
+                    accumulate: Optional[dict] = None) -> None:
+        """Skymask stage settings (see the constructor); ValueError for unknown methods or
+        parameters. Changing the window clears the accumulated points."""
+        from skyvis import skymask as sm
+
+        if method not in SKYMASK_METHODS:
+            raise ValueError(f"skymask must be one of {', '.join(SKYMASK_METHODS)}, not {method!r}")
+        if method == "off" and params:
+            raise ValueError("skymask parameters given with skymask off")
+        spline = sm._params(sm.SPLINE_DEFAULTS, (params or {}) if method == "spline" else {}, "spline")
+        svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
+        acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
+        self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc)
+        if method == "svm" and self._skymask_svm_scratch is None:
+            self._skymask_svm_scratch = _core.SkymaskSvmScratch()  # ~60 KB, only when used
+            self._core.set_skymask_svm_scratch(self._skymask_svm_scratch)
+        self.options.update(skymask=method, skymask_params=dict(params or {}), skymask_window_s=window_s)
+
+    def set_sky_point_source(self, fn: Optional[Callable]) -> None:
+        """Extra sky points per epoch (a side input such as LEO satellites):
+        ``fn(week, tow, rx_ecef_m or None)`` returns ``(az_deg, el_deg, los)`` arrays or None.
+        Exceptions it raises propagate out of :meth:`feed`."""
+        self._sky_source = self._core.set_sky_point_source(fn)
+
+    def _check_sky_source(self) -> None:
+        error = self._sky_source.take_error() if self._sky_source is not None else ""
+        if error:
+            raise ValueError(f"sky point source: {error}")
 
     def set_svm_model(self, model: Any) -> None:
         """Install the SVM of ``classifier="svm"``: a model file path or a fitted SVC. Raises
@@ -179,17 +230,23 @@ class Engine:
 
     def feed(self, data: Any) -> list[EpochResult]:
         """Feed bytes (bytes, bytearray, memoryview, uint8 numpy array); returns completed epochs."""
-        return [EpochResult._from_core(d) for d in self._core.feed(data)]
+        out = self._core.feed(data)
+        self._check_sky_source()
+        return [EpochResult._from_core(d) for d in out]
 
     def flush(self) -> list[EpochResult]:
         """End of stream: returns the epoch still waiting for its navigation messages, if any."""
-        return [EpochResult._from_core(d) for d in self._core.flush()]
+        out = self._core.flush()
+        self._check_sky_source()
+        return [EpochResult._from_core(d) for d in out]
 
     def process_measurements(self, week: int, tow: float, meas: np.ndarray) -> list[EpochResult]:
         """Run one epoch of measurements from elsewhere (RINEX observations) through the same
         stages; ``meas`` has dtype :data:`MEASUREMENT_DTYPE`."""
         rows = np.ascontiguousarray(meas, dtype=MEASUREMENT_DTYPE)
-        return [EpochResult._from_core(d) for d in self._core.process_measurements(int(week), float(tow), rows)]
+        out = self._core.process_measurements(int(week), float(tow), rows)
+        self._check_sky_source()
+        return [EpochResult._from_core(d) for d in out]
 
     def copy_ephemerides_from(self, other: "Engine") -> None:
         """Use the ephemerides another engine has decoded (see replay's ``prescan``)."""

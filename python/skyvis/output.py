@@ -128,6 +128,9 @@ def epoch_record(epoch: EpochResult) -> dict:
         "receiver_clock": epoch.receiver_clock,
         "dropped_measurements": epoch.dropped_measurements,
         "dropped_satellites": epoch.dropped_sky_satellites,
+        "sky_visibility": _num(epoch.sky_visibility, 4) if epoch.sky_visibility is not None else None,
+        "skymask": [round(float(v), 1) for v in epoch.skymask] if epoch.skymask is not None else None,
+        "skymask_points": int(epoch.skymask_info["points"]),
         "sats": satellite_records(epoch),
         "meas": measurement_records(epoch),
     })

@@ -244,13 +244,14 @@ def error_stats(errors_m) -> dict:
 # Plots
 
 def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str] = None,
-            skymask: Optional[Sequence[float]] = None) -> Path:
+            skymask: Optional[Sequence[float]] = None, estimated: Optional[Sequence[float]] = None) -> Path:
     """Polar sky plot PNG: north up, azimuth clockwise, zenith at the centre.
 
     Each satellite's track over the records; filled markers in the system's colour where
     tracked (circles when used in the solution, small diamonds when not), hollow grey where not
     tracked; the last position is labelled (G05, E11, ...). ``skymask``: 360 boundary elevations
-    [deg], element i for azimuth i+1 deg, drawn as a filled silhouette down to the horizon.
+    [deg], element i for azimuth i+1 deg, drawn as a filled silhouette down to the horizon (the
+    true skymask of a simulation); ``estimated``: the engine's estimate, drawn as a red line.
     """
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
@@ -282,6 +283,11 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
         ax.fill_between(theta, 90.0 - boundary, 90.0, color="0.35", alpha=0.35, lw=0, zorder=1)
         ax.plot(theta, 90.0 - boundary, color="0.25", lw=0.8, zorder=1)
 
+    if estimated is not None:
+        el = np.nan_to_num(np.clip(np.asarray(estimated, dtype=float).reshape(360), 0.0, 90.0))
+        boundary = np.concatenate([[el[359]], el])
+        ax.plot(np.radians(np.arange(0, 361)), 90.0 - boundary, color="tab:red", lw=1.4, zorder=3)
+
     for (gnss, sv), pts in sorted(tracks.items()):
         color = SYSTEM_COLORS.get(gnss, "black")
         az, r, tracked, used = (np.array(x) for x in zip(*pts))
@@ -300,11 +306,20 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
         Line2D([], [], ls="", marker="o", mfc="none", mec=_NOT_TRACKED_COLOR, label="not tracked"),
     ]
     if skymask is not None:
-        handles.append(Line2D([], [], color="0.35", lw=6, alpha=0.35, label="sky mask"))
+        handles.append(Line2D([], [], color="0.35", lw=6, alpha=0.35,
+                              label=f"true skymask ({_visibility(skymask):.0%} sky)"))
+    if estimated is not None:
+        handles.append(Line2D([], [], color="tab:red", lw=1.4,
+                              label=f"estimated skymask ({_visibility(estimated):.0%} sky)"))
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=5, fontsize=8,
               frameon=False)
     ax.set_title(title or _default_title("sky plot", records), pad=24)
     return _save(fig, path)
+
+
+def _visibility(mask) -> float:
+    m = np.clip(np.nan_to_num(np.asarray(mask, dtype=float)), 0.0, 90.0)
+    return float(np.sum(90.0 - m) / (90.0 * m.size))
 
 
 def _sky_markers(ax, az, r, tracked, used, color, size) -> None:
@@ -407,11 +422,16 @@ def _save(fig, path: Union[str, Path]) -> Path:
     return path
 
 
-def write_plots(records: Iterable[dict], out_dir: Union[str, Path], reference: Reference = None) -> list[Path]:
-    """Write ``skyplot.png`` and ``position.png`` into ``out_dir`` (created); returns the paths."""
+def write_plots(records: Iterable[dict], out_dir: Union[str, Path], reference: Reference = None,
+                true_skymask: Optional[Sequence[float]] = None) -> list[Path]:
+    """Write ``skyplot.png`` (with the last estimated skymask of the records and
+    ``true_skymask`` when given) and ``position.png`` into ``out_dir`` (created); returns the
+    paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     records = list(records)
     if isinstance(reference, (str, Path)):
         reference = load_reference(reference)
-    return [skyplot(records, out / "skyplot.png"), position_plot(records, out / "position.png", reference)]
+    estimated = next((r["skymask"] for r in reversed(records) if r.get("skymask") is not None), None)
+    return [skyplot(records, out / "skyplot.png", skymask=true_skymask, estimated=estimated),
+            position_plot(records, out / "position.png", reference)]

@@ -54,7 +54,13 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     if unknown:
         raise ValueError(f"unknown {method} parameters: {', '.join(sorted(unknown))} "
                          f"(known: {', '.join(defaults)})")
-    return {**defaults, **given}
+    out = dict(defaults)
+    for key, value in given.items():
+        try:  # the core takes the defaults' types (int counts, float angles)
+            out[key] = type(defaults[key])(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
+    return out
 
 
 def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: bool = False,
@@ -68,10 +74,10 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     az, el, lo = _points(az_deg, el_deg, los)
     if method == "spline":
         p = _params(SPLINE_DEFAULTS, params, method)
-        mask, details = _core.skymask_spline(az, el, lo, **p)
+        mask, details = _core.skymask_spline(az, el, lo, p)
     elif method == "svm":
         p = _params(SVM_DEFAULTS, params, method)
-        mask, details = _core.skymask_svm(az, el, lo, **p)
+        mask, details = _core.skymask_svm(az, el, lo, p)
     elif method == "naive":
         p = _params(NAIVE_DEFAULTS, params, method)
         mask, details = _core.skymask_naive(az, el, lo, **p), {}
@@ -108,8 +114,7 @@ class Accumulator:
         if int(p["motion_confirm"]) < 1:
             raise ValueError(f"accumulator motion_confirm must be >= 1, not {p['motion_confirm']!r}")
         self.params = p
-        self._acc = _core.SkymaskAccumulator(float(p["window_s"]), float(p["min_separation_deg"]),
-                                             float(p["motion_reset_m"]), int(p["motion_confirm"]))
+        self._acc = _core.SkymaskAccumulator(p)
 
     def add(self, t_s: float, az_deg: Any, el_deg: Any, los: Any) -> None:
         """Adds one epoch's points at time ``t_s`` [s]; an earlier time than the last starts over."""

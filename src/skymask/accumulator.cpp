@@ -49,8 +49,8 @@ void Accumulator::expire(double t_s) {
     if (age_base_s_[i] < oldest) erase(i);
 }
 
-Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
-  if (!std::isfinite(t_s) || !points_normalised(points, n)) return Status::InvalidArgument;
+bool Accumulator::begin_epoch(double t_s) {
+  if (!std::isfinite(t_s)) return false;
   if (!have_time_ || t_s < newest_s_) {  // first epoch, or time went back: a new recording
     n_ = 0;
     base_s_ = t_s;
@@ -60,42 +60,60 @@ Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
   // Points of earlier epochs only: this epoch's points are all kept (a window of 0 s keeps
   // exactly the newest epoch).
   expire(t_s - 1e-3);
-  const float now = static_cast<float>(t_s - base_s_);
-  const std::size_t before = n_;
+  now_s_ = static_cast<float>(t_s - base_s_);
+  before_ = n_;
+  return true;
+}
+
+Status Accumulator::add_point(const SkyPoint& p) {
+  if (!have_time_ || !points_normalised(&p, 1)) return Status::InvalidArgument;
+  // Nearest stored point of an earlier epoch within the separation.
   const float sep = params_.min_separation_deg;
-  for (std::size_t k = 0; k < n; ++k) {
-    const SkyPoint& p = points[k];
-    // Nearest stored point of an earlier epoch within the separation.
-    int nearest = -1;
-    float best = sep * sep;
-    const float cos_el = std::cos(p.elevation_deg * kDegToRad);
-    for (std::size_t i = 0; i < before && sep > 0.0f; ++i) {
-      const float del = points_[i].elevation_deg - p.elevation_deg;
-      if (del > sep || del < -sep) continue;
-      float daz = std::fabs(points_[i].azimuth_deg - p.azimuth_deg);
-      if (daz > 180.0f) daz = 360.0f - daz;
-      daz *= cos_el;
-      const float d2 = del * del + daz * daz;
-      if (d2 <= best) {
-        best = d2;
-        nearest = static_cast<int>(i);
-      }
+  int nearest = -1;
+  float best = sep * sep;
+  const float cos_el = std::cos(p.elevation_deg * kDegToRad);
+  for (std::size_t i = 0; i < before_ && sep > 0.0f; ++i) {
+    const float del = points_[i].elevation_deg - p.elevation_deg;
+    if (del > sep || del < -sep) continue;
+    float daz = std::fabs(points_[i].azimuth_deg - p.azimuth_deg);
+    if (daz > 180.0f) daz = 360.0f - daz;
+    daz *= cos_el;
+    const float d2 = del * del + daz * daz;
+    if (d2 <= best) {
+      best = d2;
+      nearest = static_cast<int>(i);
     }
-    if (nearest >= 0) {
-      if (points_[nearest].los != p.los) points_[nearest] = p;  // the newer evidence wins
-      age_base_s_[nearest] = now;
-      continue;
-    }
-    if (n_ == kMaxSkymaskPoints) {  // full: drop the oldest
-      std::size_t oldest = 0;
-      for (std::size_t i = 1; i < n_; ++i)
-        if (age_base_s_[i] < age_base_s_[oldest]) oldest = i;
+  }
+  if (nearest >= 0) {
+    if (points_[nearest].los != p.los) points_[nearest] = p;  // the newer evidence wins
+    age_base_s_[nearest] = now_s_;
+    return Status::Ok;
+  }
+  if (n_ == kMaxSkymaskPoints) {  // full: drop the oldest
+    std::size_t oldest = 0;
+    for (std::size_t i = 1; i < n_; ++i)
+      if (age_base_s_[i] < age_base_s_[oldest]) oldest = i;
+    if (oldest < before_) {  // keep earlier epochs' points in front: [0, before_)
+      points_[oldest] = points_[before_ - 1];
+      age_base_s_[oldest] = age_base_s_[before_ - 1];
+      erase(--before_);
+    } else {
       erase(oldest);
-      ++dropped_full_;
     }
-    points_[n_] = p;
-    age_base_s_[n_] = now;
-    ++n_;
+    ++dropped_full_;
+  }
+  points_[n_] = p;
+  age_base_s_[n_] = now_s_;
+  ++n_;
+  return Status::Ok;
+}
+
+Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
+  if (!std::isfinite(t_s) || !points_normalised(points, n)) return Status::InvalidArgument;
+  begin_epoch(t_s);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Status st = add_point(points[k]);
+    if (st != Status::Ok) return st;
   }
   return Status::Ok;
 }

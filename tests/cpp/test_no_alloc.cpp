@@ -199,3 +199,49 @@ TEST_CASE("no_heap_allocation_in_the_skymask_estimators") {
   CHECK(g_allocations.load() == 0);
   g_allocations = 0;
 }
+
+TEST_CASE("no_heap_allocation_in_the_engine_skymask_stage") {
+  // The bundled log through the skymask stage: per epoch (spline), accumulated (spline) and
+  // accumulated by SVM with caller-owned scratch. Every epoch with a labelled satellite (the
+  // stream's ephemerides arrive after ~20 s) must carry a mask.
+  skyvis::test::Bytes data;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), data));
+  auto svm = std::make_unique<skyvis::skymask::SvmEstimator>();
+  struct MaskSink final : skyvis::EpochSink {
+    int epochs = 0, masks = 0, labelled = 0;  // labelled: epochs with a LOS/NLOS satellite direction
+    void on_epoch(const skyvis::EpochResult& e) override {
+      ++epochs;
+      masks += e.skymask.valid ? 1 : 0;
+      for (const auto& s : e.sats) {
+        if (s.label >= 0 && s.elevation_deg >= 0.0f) {
+          ++labelled;
+          break;
+        }
+      }
+    }
+  };
+  const struct {
+    skyvis::skymask::Method method;
+    float window_s;
+  } runs[] = {{skyvis::skymask::Method::Spline, 0.0f},
+              {skyvis::skymask::Method::Spline, 900.0f},
+              {skyvis::skymask::Method::Svm, 900.0f}};
+  for (const auto& run : runs) {
+    skyvis::EngineConfig cfg;
+    cfg.skymask.method = run.method;
+    cfg.skymask.accumulate.window_s = run.window_s;
+    auto engine = std::make_unique<skyvis::Engine>(cfg);
+    engine->set_skymask_svm_estimator(svm.get());
+    MaskSink sink;
+    g_allocations = 0;
+    g_counting = true;
+    engine->feed(data.data(), data.size(), sink);
+    engine->flush(sink);
+    g_counting = false;
+    CHECK(g_allocations.load() == 0);
+    CHECK(sink.epochs == 75);
+    CHECK(sink.labelled > 50);
+    CHECK(sink.masks == sink.labelled);
+  }
+  g_allocations = 0;
+}

@@ -44,6 +44,11 @@ class Accumulator {
   /// (normalise_points); InvalidArgument otherwise (nothing added).
   [[nodiscard]] Status add(double t_s, const SkyPoint* points, std::size_t n);
 
+  /// The same in steps: begin_epoch(t) ages the window (false for a non-finite time), then
+  /// add_point() per point (InvalidArgument when not normalised).
+  bool begin_epoch(double t_s);
+  [[nodiscard]] Status add_point(const SkyPoint& p);
+
   /// Motion detection from a receiver position [m]; true when it cleared the window.
   bool update_position(const double position_m[3]);
 
@@ -60,6 +65,8 @@ class Accumulator {
   SkyPoint points_[kMaxSkymaskPoints];
   float age_base_s_[kMaxSkymaskPoints] = {};  ///< time of each point relative to base_s_
   std::size_t n_ = 0;
+  std::size_t before_ = 0;  ///< points of earlier epochs (the thinning compares with these)
+  float now_s_ = 0.0f;      ///< this epoch's time relative to base_s_
   double base_s_ = 0.0;  ///< time origin of age_base_s_ (float offsets keep the table small)
   double newest_s_ = 0.0;
   bool have_time_ = false;

@@ -17,7 +17,7 @@ from typing import IO, Optional
 
 from skyvis import __version__
 from skyvis.cli.progress import Progress
-from skyvis.engine import CLASSIFIERS, MODES, WEIGHTINGS, Engine, systems_mask
+from skyvis.engine import CLASSIFIERS, MODES, SKYMASK_METHODS, WEIGHTINGS, Engine, systems_mask
 from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
 from skyvis.replay import replay
@@ -89,6 +89,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="C/N0 below which a signal is NLOS for --classifier cn0 (default 35 dB-Hz)")
     p.add_argument("--cn0-threshold-signal", action="append", default=[], metavar="GNSS:SIG=DBHZ",
                    help="threshold of one signal, e.g. GPS:L2CL=30 (repeatable)")
+    p.add_argument("--skymask", choices=SKYMASK_METHODS, default="spline",
+                   help="skymask estimator from the labelled satellites: spline (paper 000, default), svm "
+                        "(paper 001) or off")
+    p.add_argument("--skymask-window", type=float, default=0.0, metavar="S",
+                   help="accumulate the satellites of the last S seconds for the skymask (default 0: each "
+                        "epoch on its own; a fix that moves resets the window)")
+    p.add_argument("--skymask-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="estimator parameter, e.g. p=1e-6 or sigma_deg=10 (repeatable; names in skyvis.skymask)")
+    p.add_argument("--truth", metavar="FILE",
+                   help="simulator truth (.truth.jsonl): the skyplot draws the true skymask beside the estimate")
     p.add_argument("--no-prescan", action="store_true",
                    help="for a UBX file: do not read its navigation data in a first pass (then early epochs "
                         "wait for ephemerides as a live receiver does)")
@@ -127,6 +137,37 @@ def _signal_thresholds(specs: list[str]) -> dict:
             raise SkyvisError(f"--cn0-threshold-signal {spec!r}: no signal {sig!r} of {gnss!r}")
         out[ids[0]] = threshold
     return out
+
+
+def _skymask_params(specs: list[str]) -> dict:
+    """{name: float} from "KEY=VALUE" items."""
+    out = {}
+    for spec in specs:
+        key, sep, value = spec.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[key.strip()] = float(value)
+        except ValueError:
+            raise SkyvisError(f"--skymask-param {spec!r}: expected KEY=NUMBER, e.g. p=1e-6") from None
+    return out
+
+
+def _true_skymask(path: str):
+    """The true skymask of a simulator truth file (its first epoch: the receiver is static)."""
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            first = json.loads(f.readline())
+        mask = first["skymask"]
+        if len(mask) != 360:
+            raise ValueError(f"skymask has {len(mask)} values, not 360")
+        return mask
+    except OSError as exc:
+        raise SkyvisError(f"cannot read truth {path}: {exc.strerror or exc}") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise SkyvisError(f"{path}: not a simulator truth file ({exc})") from None
 
 
 def _error(message: str) -> None:
@@ -169,7 +210,9 @@ def run(args: argparse.Namespace) -> int:
         engine = Engine(mode=args.mode, weighting=args.weighting, elevation_mask_deg=args.elevation_mask,
                         systems=args.systems, raim=not args.no_raim, classifier=args.classifier,
                         cn0_threshold=args.cn0_threshold,
-                        cn0_thresholds=_signal_thresholds(args.cn0_threshold_signal), svm_model=args.svm_model)
+                        cn0_thresholds=_signal_thresholds(args.cn0_threshold_signal), svm_model=args.svm_model,
+                        skymask=args.skymask, skymask_params=_skymask_params(args.skymask_param),
+                        skymask_window_s=args.skymask_window)
     except ValueError as exc:
         raise SkyvisError(str(exc)) from None
     if args.plot:  # fail before a long replay, not after it
@@ -187,6 +230,7 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
+    true_skymask = _true_skymask(args.truth) if args.truth else None
     serial_mode = _is_serial(args.source)
     progress = None
     if not serial_mode and not args.no_progress and args.source != "-" and sys.stderr.isatty():
@@ -226,7 +270,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             from skyvis.plot import write_plots
 
-            for path in write_plots(records, args.plot, reference=reference):
+            for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):
                 if not args.quiet:
                     sys.stderr.write(f"{PROG}: wrote {path}\n")
     finally:

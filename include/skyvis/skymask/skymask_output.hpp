@@ -1,0 +1,27 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief The skymask stage's per-epoch result (EpochResult::skymask) and its method names.
+#pragma once
+
+#include <cstdint>
+
+#include "skyvis/config.hpp"
+#include "skyvis/status.hpp"
+
+namespace skyvis::skymask {
+
+enum class Method : std::uint8_t { Off = 0, Spline = 1, Svm = 2 };
+const char* method_name(Method m);
+
+/// The stage's result in the epoch (EpochResult::skymask).
+struct SkymaskOutput {
+  bool valid = false;            ///< estimated this epoch
+  Method method = Method::Off;
+  Status status = Status::Ok;    ///< why not valid (Ok when off or without labelled satellites)
+  float mask_deg[kSkymaskBins] = {};  ///< boundary elevation, element i at azimuth i+1° [deg]
+  float sky_visibility = 0.0f;   ///< fraction of the sky above the boundary [0, 1]
+  std::uint16_t points = 0;      ///< points the estimate used (accumulated window incl. side input)
+  std::uint16_t epoch_points = 0;  ///< of these, this epoch's satellites
+  std::uint16_t side_points = 0;   ///< … and this epoch's side-input points
+};
+
+}  // namespace skyvis::skymask

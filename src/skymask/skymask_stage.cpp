@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief Stage 5: skymask per epoch; see skymask/skymask_stage.hpp.
+#include "skyvis/skymask/skymask_stage.hpp"
+
+#include <cmath>
+
+#include "skyvis/epoch_result.hpp"
+
+namespace skyvis::skymask {
+
+const char* method_name(Method m) {
+  switch (m) {
+    case Method::Off: return "off";
+    case Method::Spline: return "spline";
+    case Method::Svm: return "svm";
+  }
+  return "?";
+}
+
+Status SkymaskStage::configure(const SkymaskConfig& config) {
+  Accumulator probe;  // validate before changing anything
+  if (probe.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
+  const bool window_changed = config.accumulate.window_s != config_.accumulate.window_s;
+  config_ = config;
+  (void)acc_.configure(config.accumulate);
+  if (window_changed) acc_.clear();
+  return Status::Ok;
+}
+
+void SkymaskStage::process(EpochResult& epoch) {
+  SkymaskOutput& out = epoch.skymask;
+  out.valid = false;
+  out.method = config_.method;
+  out.status = Status::Ok;
+  out.points = out.epoch_points = out.side_points = 0;
+  if (config_.method == Method::Off) return;
+  const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
+  if (epoch.clock_reset) acc_.clear();
+  if (epoch.solution.fix) (void)acc_.update_position(epoch.solution.ecef_m);
+  if (!acc_.begin_epoch(t)) {
+    out.status = Status::InvalidArgument;
+    return;
+  }
+  for (const SatelliteRow& s : epoch.sats) {
+    if (s.label != static_cast<std::int8_t>(Label::Los) && s.label != static_cast<std::int8_t>(Label::Nlos)) continue;
+    if (!std::isfinite(s.azimuth_deg) || !std::isfinite(s.elevation_deg) || s.elevation_deg < 0.0f) continue;
+    SkyPoint p{s.azimuth_deg, s.elevation_deg, s.label == static_cast<std::int8_t>(Label::Los)};
+    if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p) != Status::Ok) continue;
+    ++out.epoch_points;
+  }
+  if (source_ != nullptr) {
+    const bool have_position = epoch.solution.fix || epoch.solution.approximate_position;
+    const std::size_t before = acc_.size();
+    const std::uint32_t dropped = acc_.dropped_full();
+    source_->add_points(epoch.week, epoch.tow_s, have_position ? epoch.solution.ecef_m : nullptr, acc_);
+    // New points stored (thinned ones refresh old points and do not count).
+    out.side_points = static_cast<std::uint16_t>(acc_.size() + (acc_.dropped_full() - dropped) - before);
+  }
+  out.points = static_cast<std::uint16_t>(acc_.size());
+  if (acc_.size() == 0) return;  // no labelled satellite in the window: no estimate
+  Status st = Status::InvalidArgument;
+  if (config_.method == Method::Spline) {
+    st = spline_.estimate(acc_.points(), acc_.size(), config_.spline, out.mask_deg);
+  } else if (config_.method == Method::Svm && svm_ != nullptr) {
+    st = svm_->estimate(acc_.points(), acc_.size(), config_.svm, out.mask_deg);
+  }
+  out.status = st;
+  if (st != Status::Ok) return;
+  out.valid = true;
+  out.sky_visibility = sky_visibility(out.mask_deg);
+}
+
+}  // namespace skyvis::skymask

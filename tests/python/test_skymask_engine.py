@@ -1,0 +1,120 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""The engine's skymask stage: the points it takes are the labelled satellites of the epoch's own
+table (checked by assembling them independently from ``sats``), accumulation equals the Python
+Accumulator fed the same epochs, a side input adds points, and the CLI writes and plots it."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import skyvis.skymask as sm
+from skyvis.engine import Engine
+
+from conftest import BUNDLED_LOG
+
+
+def epochs(**kw):
+    eng = Engine(**kw)
+    data = BUNDLED_LOG.read_bytes()
+    return eng, eng.feed(data) + eng.flush()
+
+
+def labelled_points(epoch):
+    s = epoch.sats
+    keep = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & (s["elevation_deg"] >= 0)
+    return s["azimuth_deg"][keep], s["elevation_deg"][keep], s["label"][keep] == 0
+
+
+def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
+    _, eps = epochs()
+    with_mask = [e for e in eps if e.skymask is not None]
+    assert len(with_mask) > 50
+    for e in with_mask:
+        az, el, los = labelled_points(e)
+        assert e.skymask_info["epoch_points"] == len(az) and e.skymask_info["method"] == "spline"
+        np.testing.assert_allclose(e.skymask, sm.estimate(az, el, los, method="spline"), atol=1e-3)
+        assert e.sky_visibility == pytest.approx(sm.sky_visibility(e.skymask), abs=1e-6)
+    # Epochs without a labelled satellite (ephemerides not yet decoded) have none.
+    for e in eps:
+        if e.skymask is None:
+            assert len(labelled_points(e)[0]) == 0
+
+
+def test_engine_accumulation_equals_the_python_accumulator():
+    _, eps = epochs(skymask_window_s=60)
+    acc = sm.Accumulator(window_s=60)
+    for e in eps:
+        az, el, los = labelled_points(e)
+        if e.solution["fix"]:
+            acc.update_position(e.solution["ecef_m"])
+        acc.add(e.week * 604800 + e.tow, az, el, los)
+        if e.skymask is not None:
+            assert e.skymask_info["points"] == len(acc)
+            np.testing.assert_allclose(e.skymask, acc.estimate(method="spline"), atol=1e-3)
+
+
+def test_svm_and_off_and_parameters():
+    _, eps = epochs(skymask="svm", skymask_params=dict(sigma_deg=12.0))
+    last = eps[-1]
+    az, el, los = labelled_points(last)
+    np.testing.assert_allclose(last.skymask, sm.estimate(az, el, los, method="svm", sigma_deg=12.0), atol=0.05)
+    _, eps = epochs(skymask="off")
+    assert all(e.skymask is None and e.sky_visibility is None for e in eps)
+    with pytest.raises(ValueError, match="unknown spline parameters"):
+        Engine(skymask_params=dict(sigma_deg=3))
+    with pytest.raises(ValueError, match="skymask must be one of"):
+        Engine(skymask="cnn")
+
+
+def test_side_input_points_join_the_estimate():
+    calls = []
+
+    def leo(week, tow, rx):
+        calls.append((week, tow, rx))
+        return np.array([45.0, 135.0]), np.array([80.0, 85.0]), np.array([True, False])
+
+    eng = Engine()
+    eng.set_sky_point_source(leo)
+    eps = eng.feed(BUNDLED_LOG.read_bytes()) + eng.flush()
+    e = next(e for e in reversed(eps) if e.skymask is not None)
+    assert e.skymask_info["side_points"] == 2 and calls[-1][2] is not None
+    az, el, los = labelled_points(e)
+    ref = sm.estimate(np.r_[az, 45.0, 135.0], np.r_[el, 80.0, 85.0], np.r_[los, True, False])
+    np.testing.assert_allclose(e.skymask, ref, atol=1e-3)
+
+    def broken(week, tow, rx):
+        return [1.0], [float("nan")], [True]
+
+    eng = Engine()
+    eng.set_sky_point_source(broken)
+    with pytest.raises(ValueError, match="sky point source"):
+        eng.feed(BUNDLED_LOG.read_bytes())
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "skyvis.cli.stream", *map(str, args)], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path):
+    r = run_cli(BUNDLED_LOG, "--skymask-window", "30", "-q")
+    assert r.returncode == 0, r.stderr
+    rec = [json.loads(line) for line in r.stdout.splitlines()][-1]
+    assert len(rec["skymask"]) == 360 and 0 <= rec["sky_visibility"] <= 1 and rec["skymask_points"] > 0
+    assert rec["sky_visibility"] == pytest.approx(sm.sky_visibility(rec["skymask"]), abs=2e-4)
+    for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
+                ["--truth", tmp_path / "missing.jsonl"]):
+        r = run_cli(BUNDLED_LOG, *bad)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
+
+
+def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
+    truth = tmp_path / "t.truth.jsonl"
+    truth.write_text(json.dumps({"skymask": [20.0] * 360}) + "\n")
+    r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "plots" / "skyplot.png").stat().st_size > 10000
