@@ -5,6 +5,8 @@
 
 #include <pybind11/pybind11.h>
 
+#include <string>
+
 #include "skyvis/skymask/accumulator.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
 #include "skyvis/skymask/svm_estimator.hpp"
@@ -24,6 +26,7 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.building_default_deg = d["building_default_deg"].cast<float>();
   p.k = d["k"].cast<float>();
   p.p = d["p"].cast<double>();
+  p.scene_weight = d["scene_weight"].cast<float>();
   p.ele_bias_deg = d["ele_bias_deg"].cast<float>();
   p.adjusted_weight = d["adjusted_weight"].cast<float>();
   p.rectify_iterations = d["rectify_iterations"].cast<int>();
@@ -36,6 +39,9 @@ inline skymask::SvmSkymaskParams svm_params(const py::dict& d) {
   p.C = d["C"].cast<float>();
   p.anchor_step_deg = d["anchor_step_deg"].cast<float>();
   p.p_min = d["p_min"].cast<float>();
+  const std::string readout = d["readout"].cast<std::string>();
+  if (readout != "crossing" && readout != "p-band") throw py::value_error("svm readout must be crossing or p-band");
+  p.readout = readout == "crossing" ? skymask::SvmReadout::Crossing : skymask::SvmReadout::PBand;
   return p;
 }
 

@@ -22,10 +22,12 @@ METHODS = ("spline", "svm", "naive")
 
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
-                       sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-6,
+                       sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
                        ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5)
 #: Paper 001 parameters (skymask/svm_estimator.hpp).
-SVM_DEFAULTS = dict(sigma_deg=10.0, C=10.0, anchor_step_deg=15.0, p_min=0.7)
+SVM_DEFAULTS = dict(sigma_deg=20.0, C=10.0, anchor_step_deg=15.0, p_min=0.7, readout="crossing")
+#: SVM boundary read-outs: eq. 12's sign change, or eqs. 10–11's p band (C++ SvmReadout order).
+SVM_READOUTS = ("crossing", "p-band")
 #: The naive baseline: midpoint of the highest NLOS and lowest LOS within ±window_deg.
 NAIVE_DEFAULTS = dict(window_deg=15.0)
 
@@ -77,6 +79,8 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
         mask, details = _core.skymask_spline(az, el, lo, p)
     elif method == "svm":
         p = _params(SVM_DEFAULTS, params, method)
+        if p["readout"] not in SVM_READOUTS:
+            raise ValueError(f"svm readout must be one of {', '.join(SVM_READOUTS)}, not {p['readout']!r}")
         mask, details = _core.skymask_svm(az, el, lo, p)
     elif method == "naive":
         p = _params(NAIVE_DEFAULTS, params, method)

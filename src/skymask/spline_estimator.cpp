@@ -32,7 +32,7 @@ bool params_valid(const SplineParams& p) {
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
-         p.adjusted_weight > 0.0f && p.rectify_iterations >= 0 && p.rectify_iterations <= 100;
+         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.rectify_iterations <= 100;
 }
 
 }  // namespace
@@ -126,8 +126,9 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   if (s != Status::Ok) return s;
 
   // Eqs. 5–6 with the normalisation of DESIGN.md; no LOS: the sky outline, no NLOS: the building.
-  const float w = info.los > 0 ? static_cast<float>(info.nlos) / static_cast<float>(info.los)
-                               : std::numeric_limits<float>::infinity();
+  const float w = info.los == 0            ? std::numeric_limits<float>::infinity()
+                  : params.scene_weight > 0 ? params.scene_weight
+                                            : static_cast<float>(info.nlos) / static_cast<float>(info.los);
   info.scene_weight = w;
   for (std::size_t i = 0; i < kSkymaskBins; ++i) {
     if (info.los == 0) continue;  // out holds the sky outline

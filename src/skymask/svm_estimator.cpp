@@ -19,13 +19,57 @@ void embed(float az_deg, float el_deg, float* x) {
   x[2] = el_deg * kDegToRad;
 }
 
+/// Eqs. 10–11. As printed, eq. 10 gives p = 0 at the smallest |r|; its intent (DESIGN.md) is
+/// the opposite — candidates on the decision boundary weigh most: p = (max − |r|)/(max − min);
+/// the boundary is the p-weighted mean elevation of the candidates with p ≥ p_min.
+float p_band_boundary(const float* r, float p_min) {
+  float lo = std::fabs(r[0]), hi = lo;
+  for (int e = 1; e < kElevations; ++e) {
+    const float a = std::fabs(r[e]);
+    lo = a < lo ? a : lo;
+    hi = a > hi ? a : hi;
+  }
+  float num = 0.0f, den = 0.0f;
+  for (int e = 0; e < kElevations; ++e) {
+    const float p = hi > lo ? (hi - std::fabs(r[e])) / (hi - lo) : 1.0f;
+    if (p < p_min) continue;
+    num += static_cast<float>(e) * p;
+    den += p;
+  }
+  return den > 0.0f ? num / den : 0.0f;
+}
+
+/// Eq. 12: the boundary is where the decision changes sign. With several sign changes, the
+/// split k (NLOS below candidate k, LOS from k up) that disagrees least with the decision,
+/// weighted by |r|: cost(k) = Σ_{e<k} |r_e|·[r_e > 0] + Σ_{e≥k} |r_e|·[r_e ≤ 0], first minimum,
+/// then linear interpolation of the zero between candidates k−1 and k.
+float crossing_boundary(const float* r) {
+  float cost = 0.0f;
+  for (int e = 0; e < kElevations; ++e) cost += r[e] <= 0.0f ? -r[e] : 0.0f;
+  float best = cost;
+  int k_best = 0;
+  for (int k = 0; k < kElevations; ++k) {
+    cost += r[k];  // k moves below the split: +|r| if scored LOS, −|r| if NLOS — both are r_k
+    if (cost < best) {
+      best = cost;
+      k_best = k + 1;
+    }
+  }
+  if (k_best == 0) return 0.0f;
+  if (k_best == kElevations) return 90.0f;
+  const float a = r[k_best - 1], b = r[k_best];
+  if (!(a < b)) return static_cast<float>(k_best) - 0.5f;
+  return static_cast<float>(k_best - 1) + a / (a - b);
+}
+
 }  // namespace
 
 Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
                               SvmSkymaskInfo* info_out) {
   SvmSkymaskInfo info;
   if (out == nullptr || !(params.sigma_deg > 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg > 0.0f) ||
-      params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f))
+      params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f) ||
+      (params.readout != SvmReadout::Crossing && params.readout != SvmReadout::PBand))
     return Status::InvalidArgument;
   if (!points_normalised(points, n)) return Status::InvalidArgument;
   const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / params.anchor_step_deg));
@@ -77,22 +121,7 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
         q *= q_step;
       }
     }
-    // Eqs. 10–11. As printed, eq. 10 gives p = 0 at the smallest |r|; its intent (DESIGN.md) is
-    // the opposite — candidates on the decision boundary weigh most: p = (max − |r|)/(max − min).
-    float lo = std::fabs(score_[0]), hi = lo;
-    for (int e = 1; e < kElevations; ++e) {
-      const float a = std::fabs(score_[e]);
-      lo = a < lo ? a : lo;
-      hi = a > hi ? a : hi;
-    }
-    float num = 0.0f, den = 0.0f;
-    for (int e = 0; e < kElevations; ++e) {
-      const float p = hi > lo ? (hi - std::fabs(score_[e])) / (hi - lo) : 1.0f;
-      if (p < params.p_min) continue;
-      num += static_cast<float>(e) * p;
-      den += p;
-    }
-    out[col] = den > 0.0f ? num / den : 0.0f;
+    out[col] = params.readout == SvmReadout::PBand ? p_band_boundary(score_, params.p_min) : crossing_boundary(score_);
   }
   if (info_out != nullptr) *info_out = info;
   return Status::Ok;

@@ -67,9 +67,8 @@ def test_estimate_converges_to_a_known_skyline_with_dense_coverage(method, limit
 def test_svm_estimate_follows_the_skyline():
     az, el, los = sampled_sky(300, 3)
     est = sm.estimate(az, el, los, method="svm")
-    # Paper 001 Table 4 scale (8.8–13.0°). With eq. 11's p ≥ 0.7 band the estimate sits a few
-    # degrees above the true boundary (the decision flattens on the LOS side); see DESIGN.md.
-    assert np.mean(np.abs(est - SKYLINE)) < 10.0
+    # Paper 001 Table 4 scale (8.8–13.0°), read at the decision's sign change (eq. 12).
+    assert np.mean(np.abs(est - SKYLINE)) < 4.0
     assert np.corrcoef(est, SKYLINE)[0, 1] > 0.6
 
 
@@ -157,14 +156,17 @@ def satellite_tracks(n_sats, seconds, seed):
 
 
 def test_accumulation_beats_the_single_epoch():
-    acc = sm.Accumulator(window_s=900)
-    for t, az, el, los in satellite_tracks(30, 900, 5):
-        acc.add(t, az, el, los)
-    single = sm.estimate(az, el, los, method="spline")
-    accumulated = acc.estimate(method="spline")
-    e_single, e_acc = np.mean(np.abs(single - SKYLINE)), np.mean(np.abs(accumulated - SKYLINE))
-    assert 30 < len(acc) <= _core.MAX_SKYMASK_POINTS and acc.dropped_full == 0
-    assert e_acc < 0.7 * e_single, (e_acc, e_single)
+    # Three independent skies: 15 minutes of tracks give the spline the geometry one epoch lacks.
+    ratios = []
+    for seed in (5, 6, 7):
+        acc = sm.Accumulator(window_s=900)
+        for t, az, el, los in satellite_tracks(30, 900, seed):
+            acc.add(t, az, el, los)
+        single = sm.estimate(az, el, los, method="spline")
+        accumulated = acc.estimate(method="spline")
+        assert 30 < len(acc) <= _core.MAX_SKYMASK_POINTS and acc.dropped_full == 0
+        ratios.append(np.mean(np.abs(accumulated - SKYLINE)) / np.mean(np.abs(single - SKYLINE)))
+    assert max(ratios) < 0.9 and np.mean(ratios) < 0.85, ratios
 
 
 def test_accumulator_window_thinning_and_labels():
@@ -220,3 +222,8 @@ def test_accumulator_bad_parameters(params, message):
         acc.add(0, [1.0], [float("nan")], [True])
     with pytest.raises(ValueError, match="t_s"):
         acc.add(float("nan"), [1.0], [1.0], [True])
+
+
+def test_svm_readout_is_checked():
+    with pytest.raises(ValueError, match="readout"):
+        sm.estimate([10.0], [20.0], [True], method="svm", readout="median")

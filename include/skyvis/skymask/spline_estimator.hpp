@@ -11,7 +11,8 @@
 /// 2. Building outline from NLOS (and non-tracked) satellites: the highest per window, the same
 ///    gap rules with `building_default_deg` (5°), w = k·sqrt(el/90) (eq. 4); fewer than
 ///    `min_selected` → `building_default_deg` everywhere.
-/// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los.
+/// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los
+///    or the constant `scene_weight`.
 /// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
 ///    it (at most `rectify_iterations` times), refit eq. 2 on b sampled every degree (weight
 ///    k / 10) plus, for every inconsistent satellite, the point ele_bias below (LOS) or above
@@ -39,9 +40,14 @@ struct SplineParams {
   float building_default_deg = 5.0f;  ///< virtual NLOS satellites in large gaps, and no building data
   float k = 100.0f;                  ///< weight scale (eqs. 3–4: 100)
   /// Smoothing parameter of eq. 2 on the 1° grid. The paper tunes it heuristically without a
-  /// value; 1e-6 lets one satellite's weight (~70) shape the outline over ~11° of azimuth
-  /// ((λ/w)^¼ nodes, λ = (1 − p)/p), the width of a facade seen from the street.
-  double p = 1e-6;
+  /// value; 1e-5 (one satellite's weight ~70 shapes the outline over ~6° of azimuth,
+  /// (λ/w)^¼ nodes with λ = (1 − p)/p) was the best of 1e-4 … 1e-8 on the training sites.
+  double p = 1e-5;
+  /// Blend weight w of eqs. 5–6. 0: the paper's w = (N_nlos + N_nt)/N_los. The outlines are
+  /// biased outward (sky up, building down by ~16° on the training sites) and the ratio tilts
+  /// the blend to the sky side, so the default is a constant w = 1 (the midpoint), chosen on
+  /// the training sites with p (DESIGN.md).
+  float scene_weight = 1.0f;
   float ele_bias_deg = 3.0f;         ///< eq. 7 (paper: 3°)
   float adjusted_weight = 3.0f;      ///< rectification: adjusted points weigh 3× (paper)
   int rectify_iterations = 5;        ///< refits at most (0: no rectification)

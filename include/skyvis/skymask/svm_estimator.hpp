@@ -9,9 +9,10 @@
 /// for nearby directions (the paper's Euclidean (az, el) distance) and makes 359° and 1°
 /// neighbours; γ = 1 / (2σ²). The SVM is trained by the core's SMO (C-SVC; C large for eq. 6's
 /// hard margin). Its decision value is the regression score r (eqs. 7–8) of every candidate
-/// (az, el), az = 1…360°, el = 0…90° (eq. 9); per azimuth p = (min|r| − |r|)/(min|r| − max|r|)
-/// (eq. 10) and the boundary is the p-weighted mean elevation of the candidates with
-/// p ≥ p_min (eq. 11), i.e. where the decision changes sign (eq. 12).
+/// (az, el), az = 1…360°, el = 0…90° (eq. 9). The boundary per azimuth is where the decision
+/// changes sign (eq. 12; SvmReadout::Crossing, the default), or as eqs. 10–11 read it: the
+/// p-weighted mean elevation of the candidates with p = (max|r| − |r|)/(max|r| − min|r|) ≥ p_min
+/// (SvmReadout::PBand).
 #pragma once
 
 #include <cstddef>
@@ -24,11 +25,22 @@
 
 namespace skyvis::skymask {
 
+/// How the boundary is read from the candidates' decision values.
+enum class SvmReadout : std::uint8_t {
+  Crossing = 0,  ///< eq. 12: the sign change (the best single NLOS-below / LOS-above split)
+  PBand = 1,     ///< eqs. 10–11: p-weighted mean elevation of the candidates with p ≥ p_min
+};
+
 struct SvmSkymaskParams {
-  float sigma_deg = 10.0f;        ///< RBF σ of eq. 5 (the paper sets it heuristically)
+  /// RBF σ of eq. 5. The paper sets it heuristically; 20° chosen on the training sites (10° is
+  /// too local for ~20 satellites an epoch: the decision flattens between them).
+  float sigma_deg = 20.0f;
   float C = 10.0f;                ///< soft-margin C (large: close to eq. 6's hard margin)
   float anchor_step_deg = 15.0f;  ///< hypothesised LOS (90°) / NLOS (0°) points every … of azimuth
-  float p_min = 0.7f;             ///< eq. 11 candidate threshold (paper: 0.7)
+  float p_min = 0.7f;             ///< eq. 11 candidate threshold (paper: 0.7), PBand read-out only
+  /// Crossing by default: on the training sites the p band of eq. 10 leans to the flat LOS side
+  /// of the decision (5° worse on average than its sign change).
+  SvmReadout readout = SvmReadout::Crossing;
 };
 
 struct SvmSkymaskInfo {
