@@ -18,11 +18,10 @@ const char* method_name(Method m) {
 }
 
 Status SkymaskStage::configure(const SkymaskConfig& config) {
-  Accumulator probe;  // validate before changing anything
-  if (probe.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
+  // Accumulator::configure checks before it changes anything.
+  if (acc_.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
   const bool window_changed = config.accumulate.window_s != config_.accumulate.window_s;
   config_ = config;
-  (void)acc_.configure(config.accumulate);
   if (window_changed) acc_.clear();
   return Status::Ok;
 }
