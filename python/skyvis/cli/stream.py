@@ -99,6 +99,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="estimator parameter, e.g. p=1e-6 or sigma_deg=10 (repeatable; names in skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
                    help="simulator truth (.truth.jsonl): the skyplot draws the true skymask beside the estimate")
+    p.add_argument("--tle", nargs="+", metavar="FILE", default=[],
+                   help="two-line element files: LEO satellites (SGP4) join the skymask as extra points; their "
+                        "visibility comes from --truth (receivers do not measure LEO yet)")
+    p.add_argument("--tle-time", metavar="UTC",
+                   help="UTC of the LEO sky at the first epoch, e.g. 2024-07-16T12:00:00Z (default: the truth "
+                        "file's LEO time, else the log's own time)")
+    p.add_argument("--tle-max", type=int, default=200, metavar="N",
+                   help="LEO points per epoch at most (an even subset in catalogue order; default 200)")
     p.add_argument("--no-prescan", action="store_true",
                    help="for a UBX file: do not read its navigation data in a first pass (then early epochs "
                         "wait for ephemerides as a live receiver does)")
@@ -153,8 +161,9 @@ def _skymask_params(specs: list[str]) -> dict:
     return out
 
 
-def _true_skymask(path: str):
-    """The true skymask of a simulator truth file (its first epoch: the receiver is static)."""
+def _read_truth(path: str):
+    """The true skymask of a simulator truth file (its first epoch: the receiver is static) and
+    the GPS seconds of its LEO sky at that epoch (None when it has none)."""
     import json
 
     try:
@@ -163,11 +172,37 @@ def _true_skymask(path: str):
         mask = first["skymask"]
         if len(mask) != 360:
             raise ValueError(f"skymask has {len(mask)} values, not 360")
-        return mask
+        leo_time = first.get("leo_time_s")
+        return mask, (float(leo_time) if leo_time is not None else None)
     except OSError as exc:
         raise SkyvisError(f"cannot read truth {path}: {exc.strerror or exc}") from None
     except (ValueError, KeyError, TypeError) as exc:
         raise SkyvisError(f"{path}: not a simulator truth file ({exc})") from None
+
+
+def _leo_source(args: argparse.Namespace, true_skymask, truth_leo_time):
+    from skyvis.gpstime import parse_utc, utc_to_gps
+    from skyvis.leo_source import LeoSkySource
+    from skyvis.sim.leo import load_tles
+    from skyvis.sim.simulator import LEAP_S
+
+    if true_skymask is None:
+        raise SkyvisError("--tle needs --truth FILE: LEO visibility comes from the simulator until receivers "
+                          "measure LEO signals")
+    if args.tle_max < 1:
+        raise SkyvisError(f"--tle-max must be >= 1, not {args.tle_max}")
+    leo_time = truth_leo_time
+    if args.tle_time:
+        try:
+            week, tow = utc_to_gps(parse_utc(args.tle_time), LEAP_S)
+        except ValueError:
+            raise SkyvisError(f"--tle-time {args.tle_time!r}: expected ISO 8601 UTC, e.g. 2024-07-16T12:00:00Z") from None
+        leo_time = week * 604800.0 + tow
+    try:
+        tles = load_tles(args.tle)
+    except (OSError, ValueError) as exc:
+        raise SkyvisError(f"--tle: {exc}") from None
+    return LeoSkySource(tles, true_skymask, leo_time_s=leo_time, max_points=args.tle_max)
 
 
 def _error(message: str) -> None:
@@ -230,7 +265,11 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
-    true_skymask = _true_skymask(args.truth) if args.truth else None
+    true_skymask, truth_leo_time = _read_truth(args.truth) if args.truth else (None, None)
+    if args.tle:
+        engine.set_sky_point_source(_leo_source(args, true_skymask, truth_leo_time))
+    elif args.tle_time:
+        raise SkyvisError("--tle-time needs --tle")
     serial_mode = _is_serial(args.source)
     progress = None
     if not serial_mode and not args.no_progress and args.source != "-" and sys.stderr.isatty():

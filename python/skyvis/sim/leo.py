@@ -256,3 +256,11 @@ class LeoConstellation:
         ids, az, el = self.az_el(week, tow_s, lat_deg, lon_deg, h_m)
         keep = el >= min_el_deg
         return ids[keep], az[keep], el[keep]
+
+
+def los_above_skymask(mask_deg, az_deg, el_deg) -> np.ndarray:
+    """Line of sight of directions against a skymask (element i for azimuth i+1°): above the
+    boundary of the 1° sector that holds the azimuth (the simulator's rule for LEO truth)."""
+    mask = np.asarray(mask_deg, dtype=float)
+    idx = (np.ceil(np.asarray(az_deg, dtype=float)).astype(int) - 1) % 360
+    return np.asarray(el_deg, dtype=float) > mask[idx]

@@ -78,10 +78,17 @@ class Scenario:
     signal: SignalParams
     nav_pvt: bool
     tle: list = field(default_factory=list)
+    #: GPS seconds (since the GPS epoch) at which the LEO sky is taken for the scenario's start:
+    #: LEO time = tle_time + (t − start). None: the scenario's own time. Lets a 2019 broadcast
+    #: ephemeris share a scenario with 2024 element sets (SGP4 is only valid near their epochs).
+    tle_time_s: Optional[float] = None
 
+
+#: GPS − UTC [s] for tle_time (since 2017-01-01; the simulator's LEAP_S).
+LEAP_S_FOR_TLE = 18
 
 _TOP = {"scenario", "city", "points", "trajectory", "receiver", "signal", "output"}
-_SCENARIO = {"name", "ephemeris", "start", "duration_s", "rate_hz", "systems", "seed", "tle"}
+_SCENARIO = {"name", "ephemeris", "start", "duration_s", "rate_hz", "systems", "seed", "tle", "tle_time"}
 _CITY = {"geopackage", "unknown_height_m", "street_width_m", "height_left_m", "height_right_m",
          "street_azimuth_deg", "length_m", "lat", "lon"}
 _POINT = {"name", "lat", "lon", "height_above_ground_m"}
@@ -155,6 +162,18 @@ def load(path: Union[str, Path]) -> Scenario:
     for t in tle:
         if not t.is_file():
             raise ScenarioError(f"[scenario] tle: no such file: {t}")
+    tle_time_s = None
+    if "tle_time" in sc:
+        from skyvis.gpstime import parse_utc, utc_to_gps
+
+        try:
+            week_l, tow_l = utc_to_gps(parse_utc(str(sc["tle_time"])), LEAP_S_FOR_TLE)
+        except ValueError:
+            raise ScenarioError(f'[scenario] tle_time must be an ISO 8601 UTC time, e.g. "2024-07-16T12:00:00Z", '
+                                f'not {sc["tle_time"]!r}') from None
+        if not tle:
+            raise ScenarioError("[scenario] tle_time without tle")
+        tle_time_s = week_l * 604800.0 + tow_l
     systems = sc.get("systems", "GEC")
     if not isinstance(systems, str) or not systems or set(systems.upper()) - set("GRECJ"):
         raise ScenarioError(f'[scenario] systems must be letters of "GRECJ", not {systems!r}')
@@ -204,4 +223,5 @@ def load(path: Union[str, Path]) -> Scenario:
         seed=int(sc.get("seed", 1)), city=city, points=points, trajectory=trajectory,
         clock_bias_s=_num(receiver, "clock_bias_s", "receiver", 1e-4, -1e-3, 1e-3),
         clock_drift_s_s=_num(receiver, "clock_drift_s_s", "receiver", 2e-8, -1e-5, 1e-5),
-        signal=signal, nav_pvt=bool(output.get("nav_pvt", False)), tle=tle)
+        signal=signal, nav_pvt=bool(output.get("nav_pvt", False)), tle=tle,
+        tle_time_s=tle_time_s)

@@ -159,7 +159,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
     static_cache = None
     leo = None
     if scenario.tle:
-        from skyvis.sim.leo import LeoConstellation, load_tles
+        from skyvis.sim.leo import LeoConstellation, load_tles, los_above_skymask
 
         try:
             leo = LeoConstellation(load_tles(scenario.tle), leap_s=LEAP_S)
@@ -226,19 +226,21 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             if scenario.nav_pvt:  # the receiver's own fix: here the truth, as a perfect receiver
                 writer.write_nav_pvt_from_gps(tag_week, tag_tow, LEAP_S, lat, lon, h, num_sv=len(rows),
                                               h_acc_m=0.01, v_acc_m=0.01, pdop=1.0)
-            leo_rows = []
+            leo_rows, t_leo = [], None
             if leo is not None:
-                ids, az_l, el_l = leo.az_el(week, tow, lat, lon, h)
-                for i, a, e in zip(ids, az_l, el_l):
+                t_leo = t_true if scenario.tle_time_s is None else scenario.tle_time_s + (t_true - t0)
+                ids, az_l, el_l = leo.az_el(int(t_leo // WEEK_S), t_leo % WEEK_S, lat, lon, h)
+                seen = los_above_skymask(mask, az_l, el_l)
+                for i, a, e, v in zip(ids, az_l, el_l, seen):
                     if e > 0.0:
-                        b = float(mask[(int(math.ceil(a)) - 1) % 360])
                         leo_rows.append({"norad": int(i), "az": round(float(a), 3), "el": round(float(e), 3),
-                                         "state": LOS if e > b else BLOCKED})
+                                         "state": LOS if v else BLOCKED})
             truth.write(json.dumps({
                 "week": int(t_tag // WEEK_S), "tow": round(t_tag % WEEK_S, 7), "true_time_tow": tow,
                 "lat": lat, "lon": lon, "height": h, "ecef": [float(v) for v in rx],
                 "enu": [round(float(v), 3) for v in enu], "clock_bias_s": clk,
-                "skymask": [round(float(v), 3) for v in mask], "sats": sats, "leo": leo_rows}) + "\n")
+                "skymask": [round(float(v), 3) for v in mask], "sats": sats, "leo": leo_rows,
+                **({"leo_time_s": round(t_leo, 3)} if t_leo is not None else {})}) + "\n")
             if progress is not None:
                 progress(k + 1, n_epochs)
     return {"receiver": track.name, "ubx": str(ubx_path), "truth": str(truth_path), "epochs": n_epochs,

@@ -1,0 +1,112 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""LEO as a side input of the skymask: a simulated scenario with 2024 element sets shifted onto a
+2019 broadcast ephemeris (scenario tle_time); the engine's LEO directions (from its own fix, by
+SGP4) against the simulator's truth (from the true site), their visibility, and the CLI."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from skyvis.engine import Engine
+from skyvis.leo_source import LeoSkySource
+from skyvis.replay import replay
+from skyvis.sim import scenario as scenario_mod
+from skyvis.sim import simulator
+from skyvis.sim.leo import load_tles, los_above_skymask
+
+from conftest import ROOT, SHARED
+
+CELESTRAK = SHARED / "tle" / "celestrak_2024-07-16"
+HK_NAV = [SHARED / "rinex" / "hk_tst_2019_urban_drive" / n for n in ("hksc1180.19n", "hksc1180.19b")]
+TLES = [CELESTRAK / "oneweb.txt", CELESTRAK / "iridium-next.txt"]
+pytestmark = pytest.mark.skipif(not (CELESTRAK.is_dir() and HK_NAV[0].exists()), reason="../shared/data absent")
+
+
+@pytest.fixture(scope="module")
+def leo_sim(tmp_path_factory):
+    """One training site (not an evaluation point), 40 s, with OneWeb + Iridium NEXT at 2024-07-16."""
+    text = (ROOT / "scenarios" / "classifier_train_a.toml").read_text()
+    head, first, *_ = text.split("[[points]]")
+    head = head.replace("duration_s = 300", "duration_s = 40").replace('"../../shared/data/', f'"{SHARED}/')
+    head = head.replace("seed = 11", "seed = 11\ntle = [" + ", ".join(f'"{p}"' for p in TLES) + "]\n"
+                        'tle_time = "2024-07-16T12:00:00Z"')
+    out = tmp_path_factory.mktemp("leo_sim")
+    path = out / "leo.toml"
+    path.write_text(head + "[[points]]" + first)
+    (result,) = simulator.run(scenario_mod.load(path), out)
+    truth = [json.loads(line) for line in open(result["truth"], encoding="utf-8")]
+    return result["ubx"], result["truth"], truth
+
+
+def test_truth_has_the_shifted_leo_sky(leo_sim):
+    _, _, truth = leo_sim
+    assert truth[0]["leo_time_s"] == pytest.approx(2323 * 604800 + 2 * 86400 + 12 * 3600 + 18)  # GPS − UTC 18 s
+    assert truth[1]["leo_time_s"] - truth[0]["leo_time_s"] == pytest.approx(1.0)
+    rows = truth[0]["leo"]
+    assert len(rows) > 20
+    az, el = np.array([r["az"] for r in rows]), np.array([r["el"] for r in rows])
+    los = np.array([r["state"] == "LOS" for r in rows])
+    assert np.array_equal(los, los_above_skymask(truth[0]["skymask"], az, el)) and 0 < los.sum() < len(los)
+
+
+def test_engine_leo_directions_and_visibility_match_the_truth(leo_sim):
+    ubx, _, truth = leo_sim
+    seen = []
+    source = LeoSkySource(load_tles(TLES), truth[0]["skymask"], leo_time_s=truth[0]["leo_time_s"], max_points=1000)
+
+    def recording(week, tow, rx):
+        got = source(week, tow, rx)
+        if got is not None:
+            seen.append((week * 604800 + tow, got))
+        return got
+
+    engine = Engine()
+    engine.set_sky_point_source(recording)
+    epochs = list(replay(ubx, engine=engine, nav=HK_NAV))
+    assert len(seen) == len(epochs) == len(truth)
+    for (t, (az, el, los)), e, tr in zip(seen, epochs, truth):
+        ref = {(round(r["az"], 1), round(r["el"], 1)) for r in tr["leo"]}
+        ref_az = np.array([r["az"] for r in tr["leo"]])
+        ref_el = np.array([r["el"] for r in tr["leo"]])
+        assert len(az) == len(ref), t
+        # The engine's fix is metres off the true site: at ≥ 500 km that is < 0.01° of direction.
+        for a, el_, v in zip(az, el, los):
+            d = np.hypot((ref_az - a + 180) % 360 - 180, ref_el - el_).min()
+            assert d < 0.02, (a, el_)
+        assert e.skymask_info["side_points"] == len(az)
+        assert e.skymask_info["points"] == e.skymask_info["epoch_points"] + len(az)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "skyvis.cli.stream", *map(str, args)], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_cli_tle_adds_points_and_checks_its_inputs(leo_sim):
+    ubx, truth_path, truth = leo_sim
+    base = [ubx, "--nav", *HK_NAV, "-q"]
+    plain = run_cli(*base)
+    leo = run_cli(*base, "--truth", truth_path, "--tle", *TLES, "--tle-max", "30")
+    assert plain.returncode == 0 and leo.returncode == 0, leo.stderr
+    p = json.loads(plain.stdout.splitlines()[-1])
+    q = json.loads(leo.stdout.splitlines()[-1])
+    assert q["skymask_points"] == p["skymask_points"] + 30
+    for bad in (["--tle", *TLES], ["--truth", truth_path, "--tle", *TLES, "--tle-time", "tomorrow"],
+                ["--tle-time", "2024-07-16T12:00:00Z"], ["--truth", truth_path, "--tle", truth_path]):
+        r = run_cli(*base, *bad)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, (bad, r.stderr)
+
+
+@pytest.mark.parametrize("extra, message", [('tle_time = "2024-07-16T12:00:00Z"', "tle_time without tle"),
+                                            ('tle = "{t}"\ntle_time = "noon"', "ISO 8601")])
+def test_scenario_tle_time_is_checked(tmp_path, extra, message):
+    text = (ROOT / "scenarios" / "classifier_train_a.toml").read_text().replace('"../../shared/data/', f'"{SHARED}/')
+    text = text.replace("seed = 11", "seed = 11\n" + extra.format(t=TLES[0]))
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(scenario_mod.ScenarioError, match=message):
+        scenario_mod.load(path)
