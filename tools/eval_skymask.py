@@ -1,13 +1,20 @@
-"""Evaluate the skymask estimators on simulator scenarios against the true skymask, in the layout
-of paper 000 Table 3 (true vs estimated sky visibility: mean, SD over epochs) and paper 001
-Tables 4–5 (|Δelevation| over azimuths: mean, SD, max), beside the naive baseline.
+"""Evaluate the skymask estimators on simulator scenarios against the true skymask, beside the
+naive baseline, in the layouts of paper 000 Table 3 / Table 7 (true vs estimated sky visibility:
+mean, SD over epochs) and paper 001 Tables 4–5 (|Δelevation| over azimuths: mean, SD, max), and
+the sensitivity curve of paper 000 Fig. 15.
 
-    python tools/eval_skymask.py                    # simulate shibuya10 now (15 min per point)
-    python tools/eval_skymask.py --sim DIR [--every 60]
+    python tools/eval_skymask.py                      # simulate shibuya10 now (15 min per point)
+    python tools/eval_skymask.py --sim DIR [--every 60] [--runs 100]
 
-Configuration evaluated so far: GNSS only, single epoch, perfect classification (the truth
-file's LOS; NLOS, blocked and not-tracked satellites are NLOS, paper 000 Table 1). Accumulated
-windows, LEO and classifier-driven runs join as the issue progresses.
+Configurations (each with spline, svm and the naive baseline):
+  1. GNSS only, single epoch, perfect classification (the truth file's LOS; NLOS, blocked and
+     not-tracked satellites are NLOS, paper 000 Table 1);
+  2. GNSS + LEO (the 2024 TLE set shifted to the scenario, --tle-time), single epoch, perfect;
+  3. GNSS only, accumulated over the whole 15-minute scenario (skyvis.skymask.Accumulator), perfect;
+  4. GNSS only, single epoch, C/N0 and SVM classification: the simulated UBX log replayed by the
+     engine, points = its labelled satellite table (what the engine's skymask stage takes);
+  5. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
+     middle and highest true visibility (k random satellites flipped, `--runs` runs per level).
 """
 from __future__ import annotations
 
@@ -21,9 +28,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("spline", "svm", "naive")
+DEFAULT_TLES = ("starlink.txt", "oneweb.txt", "globalstar.txt", "orbcomm.txt", "iridium-next.txt")
 
 
-def epoch_points(epoch: dict):
+def truth_points(epoch: dict):
     sats = [s for s in epoch["sats"] if s["el"] > 0.0]
     az = np.array([s["az"] for s in sats], float)
     el = np.array([s["el"] for s in sats], float)
@@ -31,71 +39,226 @@ def epoch_points(epoch: dict):
     return az, el, los
 
 
-def evaluate(truth_files, every: int) -> None:
-    import skyvis.skymask as sm
+def engine_points(epoch):
+    s = epoch.sats
+    keep = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & (s["elevation_deg"] >= 0)
+    return s["azimuth_deg"][keep].astype(float), s["elevation_deg"][keep].astype(float), s["label"][keep] == 0
 
-    vis_rows, del_rows = [], []
-    for path in truth_files:
-        name = path.name.split(".")[0].rsplit("_", 1)[-1]
-        epochs = [json.loads(line) for line in open(path, encoding="utf-8")][::every]
-        true = np.array(epochs[0]["skymask"])
-        true_vis = sm.sky_visibility(true)
-        vis = {m: [] for m in METHODS}
-        dels = {m: [] for m in METHODS}
-        for e in epochs:
-            az, el, los = epoch_points(e)
-            for m in METHODS:
-                est = sm.estimate(az, el, los, method=m)
-                vis[m].append(sm.sky_visibility(est))
-                dels[m].append(sm.elevation_errors(est, true))
-        vis_rows.append((name, true_vis, {m: np.array(v) for m, v in vis.items()}))
-        del_rows.append((name, {m: np.concatenate(d) for m, d in dels.items()}))
-    print("Sky visibility, GNSS only, single epoch, perfect classification (paper 000 Table 3 layout):\n")
-    print("| location | true % | " + " | ".join(f"{m} mean / SD % | {m} abs err pp" for m in METHODS) + " |")
-    print("|---|---:|" + "---:|---:|" * len(METHODS))
+
+class Location:
+    def __init__(self, truth_path: Path):
+        self.name = truth_path.name.split(".")[0].rsplit("_", 1)[-1]
+        self.ubx = truth_path.with_name(truth_path.name.replace(".truth.jsonl", ".ubx"))
+        self.epochs = [json.loads(line) for line in open(truth_path, encoding="utf-8")]
+        self.mask = np.array(self.epochs[0]["skymask"], float)
+
+
+def score(loc: Location, point_sets, sm) -> dict:
+    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}."""
+    out = {}
+    for m in METHODS:
+        vis, dels = [], []
+        for az, el, los in point_sets:
+            est = sm.estimate(az, el, los, method=m)
+            vis.append(sm.sky_visibility(est))
+            dels.append(sm.elevation_errors(est, loc.mask))
+        out[m] = (np.array(vis), np.concatenate(dels))
+    return out
+
+
+def print_table(title: str, locs, results, sm) -> dict:
+    """Per location: true visibility, estimated mean / SD, |error| (pp, mean over estimates),
+    |Δel| mean / SD / max; then the means. Returns {method: (vis err, Δel)} means."""
+    print(f"\n### {title}\n")
+    head = " | ".join(f"{m} vis mean / SD % | {m} \\|err\\| pp | {m} \\|Δel\\| mean / SD / max °" for m in METHODS)
+    print(f"| location | true % | {head} |")
+    print("|---|---:|" + "---:|---:|---:|" * len(METHODS))
     errs = {m: [] for m in METHODS}
-    for name, tv, v in vis_rows:
+    dels = {m: [] for m in METHODS}
+    for loc, res in zip(locs, results):
+        tv = sm.sky_visibility(loc.mask)
         cells = []
         for m in METHODS:
-            err = abs(np.mean(v[m]) - tv) * 100
-            errs[m].append(np.mean(np.abs(v[m] - tv)) * 100)
-            cells.append(f"{np.mean(v[m]) * 100:.1f} / {np.std(v[m]) * 100:.1f} | {err:.1f}")
-        print(f"| {name} | {tv * 100:.1f} | " + " | ".join(cells) + " |")
-    print("| **mean** | | " + " | ".join(f"| {np.mean(errs[m]):.1f}" for m in METHODS) + " |")
-    print("\n|Δelevation| over azimuths and epochs [deg] (paper 001 Tables 4–5 layout):\n")
-    print("| location | " + " | ".join(f"{m} mean / SD / max" for m in METHODS) + " |")
-    print("|---|" + "---:|" * len(METHODS))
-    means = {m: [] for m in METHODS}
-    for name, d in del_rows:
+            vis, d = res[m]
+            err = float(np.mean(np.abs(vis - tv)) * 100)
+            errs[m].append(err)
+            dels[m].append(float(np.mean(d)))
+            cells.append(f"{np.mean(vis) * 100:.1f} / {np.std(vis) * 100:.1f} | {err:.1f} | "
+                         f"{np.mean(d):.1f} / {np.std(d):.1f} / {np.max(d):.1f}")
+        print(f"| {loc.name} | {tv * 100:.1f} | " + " | ".join(cells) + " |")
+    print("| **mean** | | " + " | ".join(f"| **{np.mean(errs[m]):.1f}** | **{np.mean(dels[m]):.1f}**"
+                                        for m in METHODS) + " |")
+    print("| **worst location** | | " + " | ".join(f"| {np.max(errs[m]):.1f} | {np.max(dels[m]):.1f}"
+                                                  for m in METHODS) + " |")
+    return {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
+
+
+def leo_points(loc: Location, epoch: dict, leo, leo_time_s: float, max_points: int):
+    from skyvis.sim.leo import los_above_skymask
+
+    t0 = loc.epochs[0]["week"] * 604800.0 + loc.epochs[0]["tow"]
+    t = leo_time_s + (epoch["week"] * 604800.0 + epoch["tow"] - t0)
+    _, az, el = leo.az_el(int(t // 604800), t % 604800, epoch["lat"], epoch["lon"], epoch["height"])
+    keep = np.flatnonzero(el > 0.0)
+    if keep.size > max_points:  # the same even subset as skyvis.leo_source.LeoSkySource
+        keep = keep[np.round(np.linspace(0, keep.size - 1, max_points)).astype(int)]
+    return az[keep], el[keep], los_above_skymask(loc.mask, az[keep], el[keep])
+
+
+def classified_point_sets(loc: Location, classifier: str, nav, every: int):
+    from skyvis.engine import Engine
+    from skyvis.replay import replay
+
+    engine = Engine(classifier=classifier, skymask="off")
+    epochs = list(replay(loc.ubx, engine=engine, nav=nav))
+    sets, right, total = [], 0, 0
+    truth_by_tow = {round(e["tow"], 1): e for e in loc.epochs}
+    for e in epochs[::every]:
+        az, el, los = engine_points(e)
+        if len(az):
+            sets.append((az, el, los))
+        t = truth_by_tow.get(round(e.tow, 1))
+        if t is not None:  # classification accuracy of the sky table against the truth
+            state = {(s["gnss"], s["sv"]): s["state"] == "LOS" for s in t["sats"]}
+            for row in e.sats[e.sats["label"] >= 0]:
+                key = (int(row["gnss_id"]), int(row["sv_id"]))
+                if key in state:
+                    total += 1
+                    right += state[key] == (row["label"] == 0)
+    return sets, (right / total if total else float("nan"))
+
+
+def sensitivity(locs, sm, runs: int, seed: int = 1) -> None:
+    """Paper 000 Fig. 15: at the lowest, middle and highest true visibility, the mean (SD) of the
+    estimated visibility when k random satellites of one epoch have their visibility flipped."""
+    rng = np.random.default_rng(seed)
+    order = sorted(locs, key=lambda l: sm.sky_visibility(l.mask))
+    picks = {"low": order[0], "medium": order[len(order) // 2], "high": order[-1]}
+    print("\n### Sensitivity to classification accuracy (paper 000 Fig. 15 layout)\n")
+    print(f"One epoch (the middle one) per location, {runs} runs per level: mean / SD of the estimated sky "
+          "visibility [%] when the visibility of k random satellites is flipped (accuracy = 1 − k/n).\n")
+    levels = (1.0, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5)
+    print("| situation | location | true % | method | " + " | ".join(f"{a:.0%}" for a in levels) + " |")
+    print("|---|---|---:|---|" + "---:|" * len(levels))
+    for label, loc in picks.items():
+        az, el, los = truth_points(loc.epochs[len(loc.epochs) // 2])
+        n = len(az)
         for m in METHODS:
-            means[m].append(np.mean(d[m]))
-        print(f"| {name} | " + " | ".join(f"{np.mean(d[m]):.1f} / {np.std(d[m]):.1f} / {np.max(d[m]):.1f}"
-                                         for m in METHODS) + " |")
-    print("| **mean** | " + " | ".join(f"{np.mean(means[m]):.1f}" for m in METHODS) + " |")
+            cells = []
+            for acc in levels:
+                k = int(round((1.0 - acc) * n))
+                vis = []
+                for _ in range(runs if k > 0 else 1):
+                    flipped = los.copy()
+                    idx = rng.choice(n, size=k, replace=False)
+                    flipped[idx] = ~flipped[idx]
+                    vis.append(sm.sky_visibility(sm.estimate(az, el, flipped, method=m)))
+                cells.append(f"{np.mean(vis) * 100:.0f} / {np.std(vis) * 100:.0f}")
+            print(f"| {label} | {loc.name} | {sm.sky_visibility(loc.mask) * 100:.1f} | {m} | " + " | ".join(cells) + " |")
+
+
+def evaluate(truth_files, args, nav) -> None:
+    import skyvis.skymask as sm
+
+    locs = [Location(p) for p in truth_files]
+    summary = {}
+    every = args.every
+
+    results = [score(loc, [truth_points(e) for e in loc.epochs[::every]], sm) for loc in locs]
+    summary["GNSS, single epoch, perfect"] = print_table(
+        "1. GNSS only, single epoch, perfect classification (paper 000 Table 3 / paper 001 Table 4)", locs, results, sm)
+
+    if args.tle:
+        from skyvis.gpstime import parse_utc, utc_to_gps
+        from skyvis.sim.leo import LeoConstellation, load_tles
+
+        leo = LeoConstellation(load_tles(args.tle))
+        week, tow = utc_to_gps(parse_utc(args.tle_time), 18)
+        leo_s = week * 604800.0 + tow
+        results = []
+        n_leo = []
+        for loc in locs:
+            sets = []
+            for e in loc.epochs[::every]:
+                az, el, los = truth_points(e)
+                la, le, ll = leo_points(loc, e, leo, leo_s, args.tle_max)
+                n_leo.append(len(la))
+                sets.append((np.r_[az, la], np.r_[el, le], np.r_[los, ll]))
+            results.append(score(loc, sets, sm))
+        summary["GNSS + LEO, single epoch, perfect"] = print_table(
+            f"2. GNSS + LEO, single epoch, perfect classification (paper 001 Table 5); LEO {args.tle_time}, "
+            f"{np.mean(n_leo):.0f} LEO points per epoch on average", locs, results, sm)
+
+    results = []
+    for loc in locs:
+        acc = sm.Accumulator(window_s=args.window)
+        for e in loc.epochs:
+            acc.add(e["week"] * 604800.0 + e["tow"], *truth_points(e))
+        results.append(score(loc, [acc.points()], sm))
+    summary[f"GNSS, accumulated {args.window:.0f} s, perfect"] = print_table(
+        f"3. GNSS only, accumulated over {args.window:.0f} s (one estimate at the end of the scenario), perfect "
+        "classification", locs, results, sm)
+
+    if not args.no_replay:
+        for classifier in ("cn0", "svm"):
+            results, accs = [], []
+            for loc in locs:
+                sets, acc = classified_point_sets(loc, classifier, nav, every)
+                accs.append(acc)
+                results.append(score(loc, sets, sm))
+            summary[f"GNSS, single epoch, {classifier} classification"] = print_table(
+                f"4. GNSS only, single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7); "
+                "classification accuracy of the sky table per location: "
+                + ", ".join(f"{l.name} {a * 100:.1f} %" for l, a in zip(locs, accs)), locs, results, sm)
+
+    print("\n### Summary: mean over locations, |sky-visibility error| pp / |Δelevation| °\n")
+    print("| configuration | " + " | ".join(METHODS) + " |")
+    print("|---|" + "---:|" * len(METHODS))
+    for name, row in summary.items():
+        print(f"| {name} | " + " | ".join(f"{row[m][0]:.1f} / {row[m][1]:.1f}" for m in METHODS) + " |")
+
+    if args.runs > 0:
+        sensitivity(locs, sm, args.runs)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "shibuya10.toml"))
-    ap.add_argument("--sim", metavar="DIR", help="an existing simulator output instead of simulating")
+    ap.add_argument("--sim", metavar="DIR", help="an existing simulator output of --scenario instead of simulating")
     ap.add_argument("--every", type=int, default=60, help="evaluate every N-th epoch (default 60: once a minute)")
+    ap.add_argument("--window", type=float, default=900.0, help="accumulation window [s] (default 900)")
+    tle_dir = ROOT.parent / "shared" / "data" / "tle" / "celestrak_2024-07-16"
+    ap.add_argument("--tle", nargs="*", default=[str(tle_dir / n) for n in DEFAULT_TLES],
+                    help="LEO element sets (default: the 2024 CelesTrak set of paper 001's constellations); "
+                         "none: skip the LEO table")
+    ap.add_argument("--tle-time", default="2024-07-16T12:00:00Z", help="UTC of the LEO sky at each scenario start")
+    ap.add_argument("--tle-max", type=int, default=200, help="LEO points per epoch (as skyvis-stream --tle-max)")
+    ap.add_argument("--runs", type=int, default=100, help="flip runs per accuracy level for Fig. 15 (0: skip)")
+    ap.add_argument("--no-replay", action="store_true", help="skip the C/N0 and SVM classification tables")
     args = ap.parse_args()
-    if args.every < 1:
-        print("eval_skymask: error: --every must be >= 1", file=sys.stderr)
+    if args.every < 1 or args.window < 0 or args.runs < 0 or args.tle_max < 1:
+        print("eval_skymask: error: --every >= 1, --window >= 0, --runs >= 0, --tle-max >= 1", file=sys.stderr)
         return 2
+    from skyvis.sim import scenario as scenario_mod
+
+    try:
+        scenario = scenario_mod.load(args.scenario)
+    except scenario_mod.ScenarioError as exc:
+        print(f"eval_skymask: error: {exc}", file=sys.stderr)
+        return 2
+    nav = [str(p) for p in scenario.ephemeris]
     with tempfile.TemporaryDirectory() as tmp:
         if args.sim:
             truth = sorted(Path(args.sim).glob("*.truth.jsonl"))
         else:
-            from skyvis.sim import scenario as scenario_mod
             from skyvis.sim import simulator
 
-            results = simulator.run(scenario_mod.load(args.scenario), Path(tmp))
+            results = simulator.run(scenario, Path(tmp))
             truth = [Path(r["truth"]) for r in results]
         if not truth:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
-        evaluate(truth, args.every)
+        evaluate(truth, args, nav)
     return 0
 
 
