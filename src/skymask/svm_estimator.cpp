@@ -12,6 +12,9 @@ constexpr float kDegToRad = 0.017453292519943295f;
 constexpr int kElevations = 91;  ///< candidates el = 0, 1, …, 90° (eq. 9)
 /// Kernel terms below e^-16 (1e-7 of a support vector's weight) are not evaluated.
 constexpr float kMaxExponent = 16.0f;
+/// SMO stopping gap: the read-out needs the sign of the decision, not 1e-3 of it; 1e-2 halves
+/// the iterations and moves the training-site errors by < 0.02 pp / 0.01° (DESIGN.md).
+constexpr double kSmoTolerance = 1e-2;
 
 void embed(float az_deg, float el_deg, float* x) {
   x[0] = std::cos(az_deg * kDegToRad);
@@ -90,6 +93,7 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
   info.anchors = static_cast<std::uint16_t>(2 * anchors);
   const float sigma = params.sigma_deg * kDegToRad;
   const float gamma = 1.0f / (2.0f * sigma * sigma);
+  trainer_.tolerance = kSmoTolerance;
   const Status st = trainer_.train(X_, y_, static_cast<int>(m), static_cast<int>(kFeatures), params.C, gamma, model_,
                       /*standardize=*/false);
   if (st != Status::Ok) return st;
@@ -98,27 +102,40 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
   info.converged = trainer_.converged();
 
   // r(az, el) = b + Σ_i c_i exp(−γ(2 − 2cos Δaz)) · exp(−γ (el − el_i)²): the azimuth factor
-  // once per column, the elevation factor by its recurrence over the 1° steps
-  // (g(e+δ) = g(e)·q(e), q(e+δ) = q(e)·exp(−2γδ²)) — two exponentials per vector and column.
+  // once per vector and column, the elevation factor by its recurrence over the 1° steps
+  // (g(e+δ) = g(e)·q(e), q(e+δ) = q(e)·exp(−2γδ²)) from a start computed once per vector.
   const float delta = kDegToRad;
   const float q_step = std::exp(-2.0f * gamma * delta * delta);
+  const int n_sv = model_.n_sv;
+  for (int i = 0; i < n_sv; ++i) {  // the elevation factor's start does not depend on the column
+    const float d0 = -model_.support_vectors[i][2];  // el = 0 minus the vector's elevation
+    g0_[i] = std::exp(-gamma * d0 * d0);
+    q0_[i] = std::exp(-gamma * (2.0f * d0 * delta + delta * delta));
+  }
   for (std::size_t col = 0; col < kSkymaskBins; ++col) {
     const float az = static_cast<float>(col + 1) * kDegToRad;
     const float ca = std::cos(az), sa = std::sin(az);
-    for (float& r : score_) r = model_.bias;
-    for (int i = 0; i < model_.n_sv; ++i) {
+    int m = 0;  // the vectors this column sees, compacted
+    for (int i = 0; i < n_sv; ++i) {
       const float* s = model_.support_vectors[i];
-      const float chord = 2.0f - 2.0f * (ca * s[0] + sa * s[1]);  // 2 − 2cos Δaz
-      const float ea = gamma * chord;
+      const float ea = gamma * (2.0f - 2.0f * (ca * s[0] + sa * s[1]));  // γ (2 − 2cos Δaz)
       if (ea > kMaxExponent) continue;
-      const float coef = model_.dual_coef[i] * std::exp(-ea);
-      const float d0 = -s[2];  // el = 0 minus the vector's elevation
-      float g = std::exp(-gamma * d0 * d0);
-      float q = std::exp(-gamma * (2.0f * d0 * delta + delta * delta));
-      for (int e = 0; e < kElevations; ++e) {
-        score_[e] += coef * g;
-        g *= q;
-        q *= q_step;
+      c_[m] = model_.dual_coef[i] * std::exp(-ea);
+      g_[m] = g0_[i];
+      q_[m] = q0_[i];
+      ++m;
+    }
+    for (int e = 0; e < kElevations; ++e) {
+      // Eight partial sums (independent chains), then the recurrences, which vectorise.
+      float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      int k = 0;
+      for (; k + 8 <= m; k += 8)
+        for (int l = 0; l < 8; ++l) acc[l] += c_[k + l] * g_[k + l];
+      for (; k < m; ++k) acc[0] += c_[k] * g_[k];
+      score_[e] = model_.bias + ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+      for (int j = 0; j < m; ++j) {
+        g_[j] *= q_[j];
+        q_[j] *= q_step;
       }
     }
     out[col] = params.readout == SvmReadout::PBand ? p_band_boundary(score_, params.p_min) : crossing_boundary(score_);

@@ -59,7 +59,8 @@ int predict(const BasicSvmModel<N>& m, const float* x) {
   return decision(m, x) > 0.0f ? 1 : -1;
 }
 
-/// SMO solver. Holds all training scratch inline (sizeof 34.5 KiB at 512 points, 8 features);
+/// SMO solver. Holds all training scratch inline (sizeof 91 KiB at 512 points, 8 features, of
+/// which 64 KiB are the kernel-row cache);
 /// keep it as the caller's object (stack of a tool, static of a training task), not in the Engine.
 class SmoTrainer {
  public:
@@ -103,7 +104,12 @@ class SmoTrainer {
   };
   [[nodiscard]] Status train_into(const float* X, const std::int8_t* y, int n, int d, float C, float gamma,
                                   ModelRef& out, bool standardize);
-  void kernel_row(int i, double* row) const;
+  /// Row i of the kernel matrix (float, computed once and kept in the row cache; the row stays
+  /// valid until two more rows are requested).
+  const float* kernel_row(int i);
+
+  /// Rows kept: SMO revisits the same few violators (LIBSVM caches rows for the same reason).
+  static constexpr int kCacheRows = 32;
 
   int n_ = 0;
   int d_ = 0;
@@ -115,8 +121,10 @@ class SmoTrainer {
   std::int8_t y_[kMaxSvmPoints] = {};
   double alpha_[kMaxSvmPoints] = {};
   double grad_[kMaxSvmPoints] = {};  ///< G = Q alpha - 1, Q_ij = y_i y_j K_ij
-  double ki_[kMaxSvmPoints] = {};    ///< kernel row of the first working variable
-  double kj_[kMaxSvmPoints] = {};    ///< kernel row of the second working variable
+  float cache_[kCacheRows][kMaxSvmPoints] = {};  ///< kernel rows (least recently used goes first)
+  int cache_row_[kCacheRows] = {};                ///< training row held by each slot (−1: empty)
+  std::uint32_t cache_used_[kCacheRows] = {};     ///< last use (a counter)
+  std::uint32_t cache_clock_ = 0;
   std::int32_t support_index_[kMaxSvmPoints] = {};  ///< training row of each support vector
 };
 

@@ -66,6 +66,10 @@ class SvmEstimator {
   float X_[kMaxSvmPoints * kFeatures] = {};
   std::int8_t y_[kMaxSvmPoints] = {};
   float score_[91] = {};
+  // Candidate scoring: per vector the elevation factor's start (g0, q0), per column the vectors
+  // it sees (azimuth-weighted coefficient c, running g and q).
+  float g0_[kMaxSvmPoints] = {}, q0_[kMaxSvmPoints] = {};
+  float c_[kMaxSvmPoints] = {}, g_[kMaxSvmPoints] = {}, q_[kMaxSvmPoints] = {};
 };
 
 }  // namespace skyvis::skymask
