@@ -219,9 +219,14 @@ class SummaryWriter:
         self.with_own_fix = 0
         self.reasons: Counter = Counter()
         self.fixes: list[tuple] = []
+        self.visibility: list[float] = []
+        self.skymask_method = "off"
 
     def write(self, epoch: EpochResult) -> None:
         self.epochs += 1
+        self.skymask_method = epoch.skymask_info["method"]
+        if epoch.sky_visibility is not None:
+            self.visibility.append(epoch.sky_visibility)
         self.first = self.first or epoch
         self.last = epoch
         self.meas_counts.append(len(epoch.meas))
@@ -252,6 +257,10 @@ class SummaryWriter:
                 w(f"  no fix, {reason}: {count}\n")
             if self.fixes:
                 w(_fix_summary(self.fixes))
+            if self.visibility:
+                v = self.visibility
+                w(f"sky visibility ({self.skymask_method}): mean {100 * sum(v) / len(v):.1f} %, min "
+                  f"{100 * min(v):.1f} %, max {100 * max(v):.1f} % over {len(v)} epochs\n")
             w("signals (measurements):\n")
             for (gnss, sig), count in sorted(self.signals.items()):
                 w(f"  {gnss:8s} {sig:7s} {count:8d}\n")

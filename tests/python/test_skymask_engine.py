@@ -118,3 +118,13 @@ def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "plots" / "skyplot.png").stat().st_size > 10000
+
+
+def test_cli_summary_reports_the_sky_visibility():
+    from skyvis.replay import replay
+
+    r = run_cli(BUNDLED_LOG, "--format", "summary", "-q")
+    assert r.returncode == 0, r.stderr
+    line = next(s for s in r.stdout.splitlines() if s.startswith("sky visibility (spline): mean"))
+    vis = [e.sky_visibility for e in replay(BUNDLED_LOG) if e.sky_visibility is not None]  # as the CLI: prescan
+    assert f"mean {100 * sum(vis) / len(vis):.1f} %" in line and f"over {len(vis)} epochs" in line, line
