@@ -159,17 +159,17 @@ void GalInavDecoder::try_complete(std::uint8_t sv_id, SatWords& s, EphemerisStor
   e.IDOT = static_cast<double>(w2.s(112, 14)) * kScale_IDOT;
   e.OMEGADOT = static_cast<double>(w3.s(16, 24)) * kScale_IDOT;
   e.deltaN = static_cast<double>(w3.s(40, 16)) * kScale_IDOT;
-  e.Cuc = static_cast<double>(w3.s(56, 16)) * kScale_Cuc;
-  e.Cus = static_cast<double>(w3.s(72, 16)) * kScale_Cuc;
-  e.Crc = static_cast<double>(w3.s(88, 16)) * kScale_Crc;
-  e.Crs = static_cast<double>(w3.s(104, 16)) * kScale_Crc;
+  e.Cuc = static_cast<float>(static_cast<double>(w3.s(56, 16)) * kScale_Cuc);
+  e.Cus = static_cast<float>(static_cast<double>(w3.s(72, 16)) * kScale_Cuc);
+  e.Crc = static_cast<float>(static_cast<double>(w3.s(88, 16)) * kScale_Crc);
+  e.Crs = static_cast<float>(static_cast<double>(w3.s(104, 16)) * kScale_Crc);
   e.accuracy_index = static_cast<std::uint16_t>(w3.u(120, 8));  // SISA index (§5.1.11)
-  e.Cic = static_cast<double>(w4.s(22, 16)) * kScale_Cuc;
-  e.Cis = static_cast<double>(w4.s(38, 16)) * kScale_Cuc;
+  e.Cic = static_cast<float>(static_cast<double>(w4.s(22, 16)) * kScale_Cuc);
+  e.Cis = static_cast<float>(static_cast<double>(w4.s(38, 16)) * kScale_Cuc);
   e.toc_s = w4.u(54, 14) * kScale_toc_s;
   e.af0 = static_cast<double>(w4.s(68, 31)) * kScale_af0;
-  e.af1 = static_cast<double>(w4.s(99, 21)) * kScale_af1;
-  e.af2 = static_cast<double>(w4.s(120, 6)) * kScale_af2;
+  e.af1 = static_cast<float>(static_cast<double>(w4.s(99, 21)) * kScale_af1);
+  e.af2 = static_cast<float>(static_cast<double>(w4.s(120, 6)) * kScale_af2);
   e.tgd_s[0] = static_cast<double>(w5.s(47, 10)) * kScale_BGD;  // BGD(E1,E5a)
   e.tgd_s[1] = static_cast<double>(w5.s(57, 10)) * kScale_BGD;  // BGD(E1,E5b)
   // Health in the RINEX 3 layout: bit0 E1-B DVS, bits 1-2 E1-B HS, bit6 E5b DVS, bits 7-8 E5b HS.

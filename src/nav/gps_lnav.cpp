@@ -156,26 +156,26 @@ void GpsLnavDecoder::try_complete(std::uint8_t gnss_id, std::uint8_t sv_id, SatF
   // IS-QZSS-PNT §5.2.2.2.5: TGD = 10000000b means "not available".
   e.tgd_s[0] = (qzss && tgd == -128) ? 0.0 : static_cast<double>(tgd) * kScale_TGD;
   e.toc_s = s1.u(w(8, 9), 16) * kScale_toc_s;
-  e.af2 = static_cast<double>(s1.s(w(9, 1), 8)) * kScale_af2;
-  e.af1 = static_cast<double>(s1.s(w(9, 9), 16)) * kScale_af1;
+  e.af2 = static_cast<float>(static_cast<double>(s1.s(w(9, 1), 8)) * kScale_af2);
+  e.af1 = static_cast<float>(static_cast<double>(s1.s(w(9, 9), 16)) * kScale_af1);
   e.af0 = static_cast<double>(s1.s(w(10, 1), 22)) * kScale_af0;
 
   e.iode = static_cast<std::uint16_t>(iode2);
-  e.Crs = static_cast<double>(s2.s(w(3, 9), 16)) * kScale_Crs;
+  e.Crs = static_cast<float>(static_cast<double>(s2.s(w(3, 9), 16)) * kScale_Crs);
   e.deltaN = static_cast<double>(s2.s(w(4, 1), 16)) * kScale_deltaN;
   e.M0 = static_cast<double>(s2.s(w(4, 17), 32)) * kScale_M0;
-  e.Cuc = static_cast<double>(s2.s(w(6, 1), 16)) * kScale_Cuc;
+  e.Cuc = static_cast<float>(static_cast<double>(s2.s(w(6, 1), 16)) * kScale_Cuc);
   e.e = s2.u(w(6, 17), 32) * kScale_e;
-  e.Cus = static_cast<double>(s2.s(w(8, 1), 16)) * kScale_Cuc;
+  e.Cus = static_cast<float>(static_cast<double>(s2.s(w(8, 1), 16)) * kScale_Cuc);
   e.sqrtA = s2.u(w(8, 17), 32) * kScale_sqrtA;
   e.toe_s = s2.u(w(10, 1), 16) * kScale_toe_s;
-  e.fit_interval_h = fit_interval_h(qzss, s2.u(w(10, 17), 1), iodc);
+  e.fit_interval_h = static_cast<float>(fit_interval_h(qzss, s2.u(w(10, 17), 1), iodc));
 
-  e.Cic = static_cast<double>(s3.s(w(3, 1), 16)) * kScale_Cuc;
+  e.Cic = static_cast<float>(static_cast<double>(s3.s(w(3, 1), 16)) * kScale_Cuc);
   e.OMEGA0 = static_cast<double>(s3.s(w(3, 17), 32)) * kScale_M0;
-  e.Cis = static_cast<double>(s3.s(w(5, 1), 16)) * kScale_Cuc;
+  e.Cis = static_cast<float>(static_cast<double>(s3.s(w(5, 1), 16)) * kScale_Cuc);
   e.i0 = static_cast<double>(s3.s(w(5, 17), 32)) * kScale_M0;
-  e.Crc = static_cast<double>(s3.s(w(7, 1), 16)) * kScale_Crs;
+  e.Crc = static_cast<float>(static_cast<double>(s3.s(w(7, 1), 16)) * kScale_Crs);
   e.omega = static_cast<double>(s3.s(w(7, 17), 32)) * kScale_M0;
   e.OMEGADOT = static_cast<double>(s3.s(w(9, 1), 24)) * kScale_OMEGADOT;
   e.IDOT = static_cast<double>(s3.s(w(10, 9), 14)) * kScale_OMEGADOT;

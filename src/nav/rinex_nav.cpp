@@ -344,25 +344,25 @@ Status RinexNavReader::convert_kepler(EphemerisStore& store) {
   e.toc_week = static_cast<std::uint16_t>(toc_week);
   e.toc_s = toc_grid_s - grid_week * kWeek_s;
   e.af0 = v[0];
-  e.af1 = v[1];
-  e.af2 = v[2];
+  e.af1 = static_cast<float>(v[1]);
+  e.af2 = static_cast<float>(v[2]);
 
   long iode = 0;
   if (!as_int(v[3], 0, gal ? 1023 : bds ? 31 : 255, iode)) return bad(3);
   e.iode = static_cast<std::uint16_t>(iode);
-  e.Crs = v[4];
+  e.Crs = static_cast<float>(v[4]);
   e.deltaN = v[5];
   e.M0 = v[6];
-  e.Cuc = v[7];
+  e.Cuc = static_cast<float>(v[7]);
   e.e = v[8];
-  e.Cus = v[9];
+  e.Cus = static_cast<float>(v[9]);
   e.sqrtA = v[10];
   e.toe_s = v[11];
-  e.Cic = v[12];
+  e.Cic = static_cast<float>(v[12]);
   e.OMEGA0 = v[13];
-  e.Cis = v[14];
+  e.Cis = static_cast<float>(v[14]);
   e.i0 = v[15];
-  e.Crc = v[16];
+  e.Crc = static_cast<float>(v[16]);
   e.omega = v[17];
   e.OMEGADOT = v[18];
   e.IDOT = v[19];
@@ -406,7 +406,7 @@ Status RinexNavReader::convert_kepler(EphemerisStore& store) {
     long iodc = 0;
     if (!as_int(v[26], 0, 1023, iodc)) return bad(26);
     e.iodc = static_cast<std::uint16_t>(iodc);
-    e.fit_interval_h = fit_interval_h(qzss, v[28], e.iodc);
+    e.fit_interval_h = static_cast<float>(fit_interval_h(qzss, v[28], e.iodc));
     if (!(e.fit_interval_h > 0.0)) return bad(28);
   }
   e.valid = true;

@@ -72,12 +72,18 @@ const Golden& golden() {
         e.toe_s = num(r, 6);
         e.toc_week = static_cast<std::uint16_t>(inum(r, 7));
         e.toc_s = num(r, 8);
-        double* fields[] = {&e.sqrtA, &e.e,   &e.i0,  &e.OMEGA0, &e.omega, &e.M0,  &e.deltaN,
-                            &e.IDOT,  &e.OMEGADOT, &e.Cuc, &e.Cus, &e.Crc,  &e.Crs, &e.Cic,
-                            &e.Cis,   &e.af0, &e.af1, &e.af2, &e.tgd_s[0], &e.tgd_s[1]};
-        for (std::size_t i = 0; i < 20; ++i) *fields[i] = num(r, 9 + i);
+        // Columns 9…28 in this order; the store keeps the ≤ 24-bit terms as float (ephemeris.hpp).
+        double* wide[] = {&e.sqrtA, &e.e, &e.i0, &e.OMEGA0, &e.omega, &e.M0, &e.deltaN, &e.IDOT, &e.OMEGADOT};
+        float* narrow[] = {&e.Cuc, &e.Cus, &e.Crc, &e.Crs, &e.Cic, &e.Cis};
+        for (std::size_t i = 0; i < 9; ++i) *wide[i] = num(r, 9 + i);
+        for (std::size_t i = 0; i < 6; ++i) *narrow[i] = static_cast<float>(num(r, 18 + i));
+        e.af0 = num(r, 24);
+        e.af1 = static_cast<float>(num(r, 25));
+        e.af2 = static_cast<float>(num(r, 26));
+        e.tgd_s[0] = num(r, 27);
+        e.tgd_s[1] = num(r, 28);
         e.data_source = static_cast<std::uint8_t>(inum(r, 29));
-        e.fit_interval_h = num(r, 30);
+        e.fit_interval_h = static_cast<float>(num(r, 30));
         e.valid = true;
         out.kepler[r[1]] = e;
         out.source[r[1]] = r[2];

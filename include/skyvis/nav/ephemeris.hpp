@@ -27,22 +27,26 @@ struct KeplerEphemeris {
   double OMEGA0 = 0;    ///< longitude of ascending node at weekly epoch [rad]
   double omega = 0;     ///< argument of perigee [rad]
   double M0 = 0;        ///< mean anomaly at toe [rad]
+  // Single precision for the terms broadcast as an integer of ≤ 24 bits times a power of two in
+  // the stored unit (exact in a float; GPS, Galileo and BeiDou ICDs), which keeps the store 5 KB
+  // smaller. Terms broadcast in semicircles (×π to radians), in decimal units or with more bits
+  // stay double.
   double deltaN = 0;    ///< mean motion difference [rad/s]
   double IDOT = 0;      ///< inclination rate [rad/s]
   double OMEGADOT = 0;  ///< right ascension rate [rad/s]
-  double Cuc = 0, Cus = 0;  ///< argument of latitude harmonic corrections [rad]
-  double Crc = 0, Crs = 0;  ///< orbit radius harmonic corrections [m]
-  double Cic = 0, Cis = 0;  ///< inclination harmonic corrections [rad]
+  float Cuc = 0, Cus = 0;  ///< argument of latitude harmonic corrections [rad] (16–18 bits)
+  float Crc = 0, Crs = 0;  ///< orbit radius harmonic corrections [m] (16–18 bits)
+  float Cic = 0, Cis = 0;  ///< inclination harmonic corrections [rad] (16–18 bits)
   double af0 = 0;  ///< clock bias [s]   (BDS a0, Galileo af0)
-  double af1 = 0;  ///< clock drift [s/s]
-  double af2 = 0;  ///< clock drift rate [s/s^2]
+  float af1 = 0;   ///< clock drift [s/s] (16–22 bits)
+  float af2 = 0;   ///< clock drift rate [s/s^2] (6–11 bits)
   /// Group delays [s]: GPS/QZSS TGD, -; Galileo BGD(E1,E5a), BGD(E1,E5b); BDS TGD1 (B1I), TGD2 (B2I).
-  double tgd_s[2] = {0, 0};
+  double tgd_s[2] = {0, 0};  // BeiDou's 0.1 ns unit is not a power of two
   std::uint16_t iode = 0;   ///< GPS IODE, Galileo IODnav, BDS AODE
   std::uint16_t iodc = 0;   ///< GPS IODC, BDS AODC
   std::uint16_t health = 0; ///< GPS SV health (6 bits), Galileo (E1B HS/DVS, E5b HS/DVS bits), BDS SatH1
   std::uint16_t accuracy_index = 0;  ///< GPS URA index, Galileo SISA index, BDS URAI
-  double fit_interval_h = 4;  ///< GPS fit interval [h]; others use the system's nominal validity
+  float fit_interval_h = 4;  ///< GPS fit interval [h]; others use the system's nominal validity
   std::uint32_t tow_received_s = 0;  ///< time of week the last subframe of this set was received
   std::uint8_t data_source = 0;      ///< Galileo: bit0 I/NAV E1-B, bit1 F/NAV, bit2 I/NAV E5b; BDS: 1 D1, 2 D2
   bool valid = false;
