@@ -127,9 +127,8 @@ void Engine::on_frame(const ubx::Frame& frame) {
   Status s = Status::Ok;
   switch (key) {
     case k(ubx::kClassRxm, ubx::kIdRxmRawx):
-      s = ubx::decode_rxm_rawx(p, n, rawx_);
-      if (s == Status::CapacityExceeded) stats_.dropped_measurements += rawx_.dropped;
-      if (s == Status::Ok || s == Status::CapacityExceeded) on_rawx();
+      s = ubx::decode_rxm_rawx_header(p, n, rawx_);
+      if (s == Status::Ok) on_rawx(p);
       break;
     case k(ubx::kClassRxm, ubx::kIdRxmSfrbx):
       s = ubx::decode_rxm_sfrbx(p, n, sfrbx_);
@@ -228,15 +227,24 @@ void Engine::begin_epoch(std::uint16_t week, double tow_s) {
   pending_ = true;
 }
 
-void Engine::on_rawx() {
+void Engine::on_rawx(const std::uint8_t* payload) {
   if (pending_) emit_pending();
   begin_epoch(rawx_.week, rawx_.rcvTow);
   result_.leap_s = rawx_.leapS;
   result_.leap_s_valid = (rawx_.recStat & 0x01) != 0;
   result_.clock_reset = (rawx_.recStat & 0x02) != 0;
   result_.rawx_version = rawx_.version;
-  for (const ubx::RawxMeas& r : rawx_.meas) (void)result_.meas.push_back(measurement_from_rawx(r));
-  result_.dropped_measurements = rawx_.dropped;
+  // Straight into the epoch's table (no RxmRawx copy in between).
+  for (std::uint8_t i = 0; i < rawx_.numMeas; ++i) {
+    if (result_.meas.size() == kMaxMeasurements) {
+      result_.dropped_measurements = static_cast<std::uint16_t>(rawx_.numMeas - i);
+      stats_.dropped_measurements += result_.dropped_measurements;
+      break;
+    }
+    ubx::RawxMeas r;
+    ubx::decode_rxm_rawx_meas(payload, i, r);
+    (void)result_.meas.push_back(measurement_from_rawx(r));
+  }
   attach_receiver_fix();
 }
 

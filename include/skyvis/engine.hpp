@@ -97,7 +97,7 @@ class Engine : private ubx::FrameHandler {
   void count_message(std::uint8_t msg_class, std::uint8_t msg_id);
   /// Resets result_ for a new epoch at (week, tow) and marks it pending.
   void begin_epoch(std::uint16_t week, double tow_s);
-  void on_rawx();
+  void on_rawx(const std::uint8_t* payload);
   void on_nav_time(std::uint32_t iTOW_ms);
   bool matches_pending(std::uint32_t iTOW_ms) const;
   void attach_receiver_fix();
@@ -118,7 +118,7 @@ class Engine : private ubx::FrameHandler {
   bool include_[kMaxMeasurements] = {};  ///< WLS-NE: measurement used in the final solve
 
   // Scratch for the decoders: one of each message, reused.
-  ubx::RxmRawx rawx_;
+  ubx::RxmRawxHeader rawx_;  ///< the header of the RAWX being read (its measurements go to result_)
   ubx::RxmSfrbx sfrbx_;
   ubx::NavPvt navpvt_;
   ubx::NavSol navsol_;

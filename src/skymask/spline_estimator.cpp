@@ -53,23 +53,23 @@ std::size_t SplineEstimator::select(const SkyPoint* points, std::size_t n_points
         best = static_cast<int>(i);
     }
     if (best < 0) continue;
-    selected_az_[n] = points[best].azimuth_deg;
-    selected_el_[n] = points[best].elevation_deg;
-    ++n;
+    selected_[n++] = static_cast<std::uint16_t>(best);
   }
   return n;  // ascending azimuth: windows are visited in order
 }
 
-std::size_t SplineEstimator::add_gap_points(bool sky, const SplineParams& params, std::size_t n_selected) {
+std::size_t SplineEstimator::add_gap_points(const SkyPoint* points, bool sky, const SplineParams& params,
+                                            std::size_t n_selected) {
   // Table 2 on the circle: the gap after selected point i runs to point i+1 (the last wraps
   // to the first + 360°). Virtual points go straight into the spline.
   std::size_t added = 0;
   const float fill = sky ? params.sky_default_deg : params.building_default_deg;
   for (std::size_t i = 0; i < n_selected; ++i) {
-    const float a0 = selected_az_[i], e0 = selected_el_[i];
+    const SkyPoint& p0 = points[selected_[i]];
     const bool last = i + 1 == n_selected;
-    const float a1 = last ? selected_az_[0] + 360.0f : selected_az_[i + 1];
-    const float e1 = last ? selected_el_[0] : selected_el_[i + 1];
+    const SkyPoint& p1 = points[selected_[last ? 0 : i + 1]];
+    const float a0 = p0.azimuth_deg, e0 = p0.elevation_deg;
+    const float a1 = last ? p1.azimuth_deg + 360.0f : p1.azimuth_deg, e1 = p1.elevation_deg;
     const float gap = a1 - a0 > 0.0f ? a1 - a0 : 360.0f;
     if (gap < params.middle_gap_deg) continue;
     if (gap <= params.large_gap_deg) {
@@ -95,9 +95,11 @@ Status SplineEstimator::outline(const SkyPoint* points, std::size_t n_points, bo
   bool use_default = selected < static_cast<std::size_t>(params.min_selected);
   if (!use_default) {
     spline_.reset();
-    for (std::size_t i = 0; i < selected; ++i)
-      spline_.add(selected_az_[i], selected_el_[i], outline_weight(sky, selected_el_[i], params.k));
-    const std::size_t virtual_points = add_gap_points(sky, params, selected);
+    for (std::size_t i = 0; i < selected; ++i) {
+      const SkyPoint& p = points[selected_[i]];
+      spline_.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
+    }
+    const std::size_t virtual_points = add_gap_points(points, sky, params, selected);
     (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
     const Status st = spline_.solve(params.p, out);
     if (st == Status::InvalidArgument) {
@@ -118,6 +120,7 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
                                  SplineInfo* info_out) {
   SplineInfo info;
   if (out == nullptr || !params_valid(params) || !points_normalised(points, n)) return Status::InvalidArgument;
+  if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices
   for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 
   // The sky outline goes to out, the building outline to building_.

@@ -5,7 +5,7 @@
 
 namespace skyvis::ubx {
 
-Status decode_rxm_rawx(const std::uint8_t* p, std::uint16_t length, RxmRawx& out) {
+Status decode_rxm_rawx_header(const std::uint8_t* p, std::uint16_t length, RxmRawxHeader& out) {
   // 16-byte header + 32 bytes per measurement, for both version 0 (M8) and 1 (F9).
   if (length < 16) return Status::BadLength;
   const std::uint8_t num_meas = u1(p + 11);
@@ -16,28 +16,38 @@ Status decode_rxm_rawx(const std::uint8_t* p, std::uint16_t length, RxmRawx& out
   out.numMeas = num_meas;
   out.recStat = u1(p + 12);
   out.version = u1(p + 13);
+  return Status::Ok;
+}
+
+void decode_rxm_rawx_meas(const std::uint8_t* p, std::uint8_t i, RawxMeas& m) {
+  const std::uint8_t* b = p + 16 + 32 * i;
+  m.prMes = r8(b);
+  m.cpMes = r8(b + 8);
+  m.doMes = r4(b + 16);
+  m.gnssId = u1(b + 20);
+  m.svId = u1(b + 21);
+  m.sigId = u1(b + 22);
+  m.freqId = u1(b + 23);
+  m.locktime = u2(b + 24);
+  m.cno = u1(b + 26);
+  m.prStdev = u1(b + 27) & 0x0F;
+  m.cpStdev = u1(b + 28) & 0x0F;
+  m.doStdev = u1(b + 29) & 0x0F;
+  m.trkStat = u1(b + 30);
+}
+
+Status decode_rxm_rawx(const std::uint8_t* p, std::uint16_t length, RxmRawx& out) {
+  const Status st = decode_rxm_rawx_header(p, length, out);
+  if (st != Status::Ok) return st;
   out.meas.clear();
   out.dropped = 0;
-  for (std::uint8_t i = 0; i < num_meas; ++i) {
+  for (std::uint8_t i = 0; i < out.numMeas; ++i) {
     RawxMeas* m = out.meas.emplace_back();
     if (m == nullptr) {
-      out.dropped = static_cast<std::uint16_t>(num_meas - i);
+      out.dropped = static_cast<std::uint16_t>(out.numMeas - i);
       return Status::CapacityExceeded;
     }
-    const std::uint8_t* b = p + 16 + 32 * i;
-    m->prMes = r8(b);
-    m->cpMes = r8(b + 8);
-    m->doMes = r4(b + 16);
-    m->gnssId = u1(b + 20);
-    m->svId = u1(b + 21);
-    m->sigId = u1(b + 22);
-    m->freqId = u1(b + 23);
-    m->locktime = u2(b + 24);
-    m->cno = u1(b + 26);
-    m->prStdev = u1(b + 27) & 0x0F;
-    m->cpStdev = u1(b + 28) & 0x0F;
-    m->doStdev = u1(b + 29) & 0x0F;
-    m->trkStat = u1(b + 30);
+    decode_rxm_rawx_meas(p, i, *m);
   }
   return Status::Ok;
 }

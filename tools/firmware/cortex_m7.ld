@@ -7,7 +7,8 @@ MEMORY
   FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 2048K
   RAM   (rwx) : ORIGIN = 0x24000000, LENGTH = 512K
 }
-STACK_BUDGET = 16K;
+/* 12 KiB: the worst call chain measured by tools/footprint.py is 9.8 KiB (the solver). */
+STACK_BUDGET = 12K;
 ENTRY(Reset_Handler)
 
 SECTIONS

@@ -71,7 +71,7 @@ class SplineEstimator {
   /// elevation in [0, 90]) into out[kSkymaskBins]. InvalidArgument for a point outside those
   /// ranges or bad parameters. Defined for every input: no LOS point (none at all, or all NLOS)
   /// gives no_sky_deg (90°: no evidence of sky), only LOS points give the building outline
-  /// (building_default_deg where there is no NLOS: open sky).
+  /// (building_default_deg where there is no NLOS: open sky). CapacityExceeded over 65535 points.
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                 SplineInfo* info = nullptr);
 
@@ -80,12 +80,12 @@ class SplineEstimator {
   [[nodiscard]] Status outline(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params,
                                float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
-  std::size_t add_gap_points(bool sky, const SplineParams& params, std::size_t n_selected);
+  std::size_t add_gap_points(const SkyPoint* points, bool sky, const SplineParams& params, std::size_t n_selected);
 
   PeriodicSpline spline_;
-  // The selected satellites of one outline (one per window, window ≥ 1°), ascending azimuth.
-  float selected_az_[kSkymaskBins] = {};
-  float selected_el_[kSkymaskBins] = {};
+  /// The selected satellites of one outline (indices into the points; one per window, window
+  /// ≥ 1°), ascending azimuth.
+  std::uint16_t selected_[kSkymaskBins] = {};
   float building_[kSkymaskBins] = {};
 };
 

@@ -14,6 +14,10 @@
 namespace skyvis::ubx {
 
 [[nodiscard]] Status decode_rxm_rawx(const std::uint8_t* payload, std::uint16_t length, RxmRawx& out);
+/// RAWX in two steps for a caller that keeps no RxmRawx (the engine decodes straight into its
+/// epoch): the header, which checks the length, then measurement i < numMeas.
+[[nodiscard]] Status decode_rxm_rawx_header(const std::uint8_t* payload, std::uint16_t length, RxmRawxHeader& out);
+void decode_rxm_rawx_meas(const std::uint8_t* payload, std::uint8_t i, RawxMeas& out);
 [[nodiscard]] Status decode_rxm_sfrbx(const std::uint8_t* payload, std::uint16_t length, RxmSfrbx& out);
 [[nodiscard]] Status decode_nav_pvt(const std::uint8_t* payload, std::uint16_t length, NavPvt& out);
 [[nodiscard]] Status decode_nav_sol(const std::uint8_t* payload, std::uint16_t length, NavSol& out);

@@ -49,13 +49,17 @@ struct RawxMeas {
 };
 
 /// UBX-RXM-RAWX (0x02 0x15): multi-GNSS raw measurements of one epoch.
-struct RxmRawx {
+/// UBX-RXM-RAWX header fields.
+struct RxmRawxHeader {
   double rcvTow = 0;         ///< receiver time of week [s]
   std::uint16_t week = 0;    ///< GPS week
   std::int8_t leapS = 0;     ///< GPS-UTC leap seconds [s]
   std::uint8_t numMeas = 0;  ///< measurements announced by the receiver
   std::uint8_t recStat = 0;  ///< bit0 leapSec (leapS valid), bit1 clkReset
   std::uint8_t version = 0;  ///< 0 on M8 (reserved byte), 1 on F9
+};
+
+struct RxmRawx : RxmRawxHeader {
   FixedVector<RawxMeas, kMaxMeasurements> meas;
   std::uint16_t dropped = 0;  ///< numMeas - meas.size(): over capacity
 };
