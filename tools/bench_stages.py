@@ -12,8 +12,9 @@ Stages (inclusive costs of the functions that implement them):
   satellite states             PositionStage: candidates, corrections, az/el, satellite table
   solve                        solve_position (LS/WLS, RAIM, DOP), both solves of WLS-NE
   classify                     ClassifyStage: features, the SVM of the packaged model, labels
-  skymask                      not in the engine yet (joins this table with its issue)
-The engine runs the most expensive configuration: SVM classification and WLS-NE.
+  skymask                      SkymaskStage: points of the labelled table, the spline estimate
+The engine runs the most expensive configuration: SVM classification and WLS-NE, and the
+spline skymask every epoch (the default).
 The host build (build/dev, -O2) is measured; the counts are those of x86-64, a guide for Thumb-2.
 """
 from __future__ import annotations
@@ -35,6 +36,7 @@ STAGES = {
                          r"PositionStage::write_measurements\(", r"PositionStage::list_sky\("],
     "solve": [r"skyvis::solve::solve_position\("],
     "classify": [r"ClassifyStage::classify\(", r"ClassifyStage::label_satellites\("],
+    "skymask": [r"SkymaskStage::process\("],
 }
 SVM_MODEL = ROOT / "python" / "skyvis" / "data" / "los_nlos_svm.txt"
 
@@ -91,10 +93,9 @@ def main() -> int:
     print(f"{Path(args.log).name}: {epochs} epochs ({args.repeat} passes), {binary.relative_to(ROOT)}\n")
     print("| stage | instructions per epoch |")
     print("|---|---:|")
-    order = ["framing + message decoding", "navigation messages", "satellite states", "solve", "classify"]
+    order = ["framing + message decoding", "navigation messages", "satellite states", "solve", "classify", "skymask"]
     for k in order:
         print(f"| {k} | {costs[k] / epochs:,.0f} |")
-    print("| skymask | — (not in the engine yet) |")
     print(f"| **engine total** | **{costs['engine total (Framer::feed)'] / epochs:,.0f}** |")
     return 0
 

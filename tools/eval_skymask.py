@@ -94,14 +94,14 @@ def print_table(title: str, locs, results, sm) -> dict:
 
 
 def leo_points(loc: Location, epoch: dict, leo, leo_time_s: float, max_points: int):
+    from skyvis.leo_source import spread_subset
     from skyvis.sim.leo import los_above_skymask
 
     t0 = loc.epochs[0]["week"] * 604800.0 + loc.epochs[0]["tow"]
     t = leo_time_s + (epoch["week"] * 604800.0 + epoch["tow"] - t0)
     _, az, el = leo.az_el(int(t // 604800), t % 604800, epoch["lat"], epoch["lon"], epoch["height"])
     keep = np.flatnonzero(el > 0.0)
-    if keep.size > max_points:  # the same even subset as skyvis.leo_source.LeoSkySource
-        keep = keep[np.round(np.linspace(0, keep.size - 1, max_points)).astype(int)]
+    keep = keep[spread_subset(az[keep], el[keep], max_points)]  # as skyvis.leo_source.LeoSkySource
     return az[keep], el[keep], los_above_skymask(loc.mask, az[keep], el[keep])
 
 

@@ -74,6 +74,7 @@ void bind_skymask(py::module_& m) {
         d["scene_weight"] = info.scene_weight;
         d["rectify_passes"] = info.rectify_passes;
         d["inconsistent_after"] = info.inconsistent_after;
+        d["dense"] = info.dense;
         return py::make_tuple(out, d);
       },
       py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
@@ -96,6 +97,7 @@ void bind_skymask(py::module_& m) {
         d["los"] = info.los;
         d["nlos"] = info.nlos;
         d["anchors"] = info.anchors;
+        d["sigma_deg"] = info.sigma_deg;
         d["support_vectors"] = info.support_vectors;
         d["iterations"] = info.iterations;
         d["converged"] = info.converged;

@@ -30,6 +30,13 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.ele_bias_deg = d["ele_bias_deg"].cast<float>();
   p.adjusted_weight = d["adjusted_weight"].cast<float>();
   p.rectify_iterations = d["rectify_iterations"].cast<int>();
+  p.dense_points = d["dense_points"].cast<int>();
+  p.dense_window_deg = d["dense_window_deg"].cast<float>();
+  p.dense_p = d["dense_p"].cast<double>();
+  p.dense_scene_weight = d["dense_scene_weight"].cast<float>();
+  p.dense_ele_bias_deg = d["dense_ele_bias_deg"].cast<float>();
+  p.dense_adjusted_weight = d["dense_adjusted_weight"].cast<float>();
+  p.dense_rectify_iterations = d["dense_rectify_iterations"].cast<int>();
   return p;
 }
 

@@ -25,14 +25,32 @@ WEEK_S = 604800.0
 DEFAULT_MAX_POINTS = 200
 
 
+def spread_subset(az_deg, el_deg, n: int) -> np.ndarray:
+    """Indices (ascending) of at most n directions spread evenly over the sky: greedy
+    farthest-point sampling on the unit sphere from the highest one. Geometry only — the
+    visibility plays no part, so the choice does not favour either class."""
+    az = np.radians(np.asarray(az_deg, dtype=float))
+    el = np.radians(np.asarray(el_deg, dtype=float))
+    if az.size <= n:
+        return np.arange(az.size)
+    x = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    chosen = [int(np.argmax(el))]
+    dist = 1.0 - x @ x[chosen[0]]
+    for _ in range(n - 1):
+        j = int(np.argmax(dist))
+        chosen.append(j)
+        dist = np.minimum(dist, 1.0 - x @ x[j])
+    return np.sort(np.array(chosen))
+
+
 class LeoSkySource:
     """Callable ``(week, tow, rx_ecef_m) -> (az_deg, el_deg, los)`` for
     :meth:`skyvis.Engine.set_sky_point_source`.
 
     ``leo_time_s``: GPS seconds at which the LEO sky is taken for the first epoch (LEO time =
     leo_time_s + (t − first epoch)); None: the epoch's own time. ``max_points``: when more
-    satellites are above ``min_el_deg``, an even subset in catalogue order (spread over the sky
-    as the orbits are) is kept."""
+    satellites are above ``min_el_deg``, the subset spread most evenly over the sky
+    (:func:`spread_subset`) is kept."""
 
     def __init__(self, tles: Sequence[Tle], visibility_mask: Sequence[float], leo_time_s: Optional[float] = None,
                  max_points: int = DEFAULT_MAX_POINTS, min_el_deg: float = 0.0) -> None:
@@ -64,7 +82,6 @@ class LeoSkySource:
         az = np.mod(np.degrees(np.arctan2(enu[:, 0], enu[:, 1])), 360.0)
         el = np.degrees(np.arctan2(enu[:, 2], np.hypot(enu[:, 0], enu[:, 1])))
         keep = np.flatnonzero(el >= self.min_el_deg)
-        if keep.size > self.max_points:
-            keep = keep[np.round(np.linspace(0, keep.size - 1, self.max_points)).astype(int)]
+        keep = keep[spread_subset(az[keep], el[keep], self.max_points)]
         az, el = az[keep], el[keep]
         return az, el, los_above_skymask(self.mask, az, el)

@@ -23,9 +23,14 @@ METHODS = ("spline", "svm", "naive")
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
                        sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
-                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5)
+                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5,
+                       # From dense_points points on (GNSS + LEO), these replace the values above.
+                       dense_points=200, dense_window_deg=5.0, dense_p=1e-4, dense_scene_weight=0.0,
+                       dense_ele_bias_deg=6.0, dense_adjusted_weight=10.0, dense_rectify_iterations=50)
 #: Paper 001 parameters (skymask/svm_estimator.hpp).
-SVM_DEFAULTS = dict(sigma_deg=20.0, C=10.0, anchor_step_deg=15.0, p_min=0.7, readout="crossing")
+#: sigma_deg 0: adapted to the point count N, clamp(20°·(40/N)^⅓, 12°, 20°); anchor_step_deg 0:
+#: 15° below 150 points, 30° from 150.
+SVM_DEFAULTS = dict(sigma_deg=0.0, C=10.0, anchor_step_deg=0.0, p_min=0.7, readout="crossing")
 #: SVM boundary read-outs: eq. 12's sign change, or eqs. 10–11's p band (C++ SvmReadout order).
 SVM_READOUTS = ("crossing", "p-band")
 #: The naive baseline: midpoint of the highest NLOS and lowest LOS within ±window_deg.

@@ -32,7 +32,7 @@ bool params_valid(const SplineParams& p) {
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
-         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.rectify_iterations <= 100;
+         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 && p.rectify_iterations <= 100;
 }
 
 }  // namespace
@@ -116,10 +116,26 @@ Status SplineEstimator::outline(const SkyPoint* points, std::size_t n_points, bo
   return Status::Ok;
 }
 
-Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
+SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t n) {
+  SplineParams p = params;
+  if (params.dense_points > 0 && n >= static_cast<std::size_t>(params.dense_points)) {
+    p.window_deg = params.dense_window_deg;
+    p.p = params.dense_p;
+    p.scene_weight = params.dense_scene_weight;
+    p.ele_bias_deg = params.dense_ele_bias_deg;
+    p.adjusted_weight = params.dense_adjusted_weight;
+    p.rectify_iterations = params.dense_rectify_iterations;
+  }
+  return p;
+}
+
+Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const SplineParams& given, float* out,
                                  SplineInfo* info_out) {
   SplineInfo info;
-  if (out == nullptr || !params_valid(params) || !points_normalised(points, n)) return Status::InvalidArgument;
+  const SplineParams params = effective_params(given, n);
+  info.dense = given.dense_points > 0 && n >= static_cast<std::size_t>(given.dense_points);
+  if (out == nullptr || !params_valid(given) || !params_valid(params) || !points_normalised(points, n))
+    return Status::InvalidArgument;
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices
   for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 

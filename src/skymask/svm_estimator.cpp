@@ -10,8 +10,9 @@ namespace {
 
 constexpr float kDegToRad = 0.017453292519943295f;
 constexpr int kElevations = 91;  ///< candidates el = 0, 1, …, 90° (eq. 9)
-/// Kernel terms below e^-16 (1e-7 of a support vector's weight) are not evaluated.
-constexpr float kMaxExponent = 16.0f;
+/// Vectors whose azimuth factor is below e^-10 (5e-5 of their weight, < 5e-4 of the decision
+/// with C = 10) are left out of a column: the read-out needs the decision's sign.
+constexpr float kMaxExponent = 10.0f;
 /// SMO stopping gap: the read-out needs the sign of the decision, not 1e-3 of it; 1e-2 halves
 /// the iterations and moves the training-site errors by < 0.02 pp / 0.01° (DESIGN.md).
 constexpr double kSmoTolerance = 1e-2;
@@ -70,12 +71,19 @@ float crossing_boundary(const float* r) {
 Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
                               SvmSkymaskInfo* info_out) {
   SvmSkymaskInfo info;
-  if (out == nullptr || !(params.sigma_deg > 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg > 0.0f) ||
+  if (out == nullptr || !(params.sigma_deg >= 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg >= 0.0f) ||
       params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f) ||
       (params.readout != SvmReadout::Crossing && params.readout != SvmReadout::PBand))
     return Status::InvalidArgument;
   if (!points_normalised(points, n)) return Status::InvalidArgument;
-  const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / params.anchor_step_deg));
+  const float n_points = static_cast<float>(n > 0 ? n : 1);
+  const float anchor_step = params.anchor_step_deg > 0.0f ? params.anchor_step_deg : (n < 150 ? 15.0f : 30.0f);
+  float sigma_deg = params.sigma_deg;
+  if (!(sigma_deg > 0.0f)) {
+    sigma_deg = 20.0f * std::cbrt(40.0f / n_points);
+    sigma_deg = sigma_deg < 12.0f ? 12.0f : (sigma_deg > 20.0f ? 20.0f : sigma_deg);
+  }
+  const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / anchor_step));
   if (n + 2 * anchors > kMaxSvmPoints) return Status::CapacityExceeded;
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i, ++m) {
@@ -84,14 +92,15 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
     (points[i].los ? info.los : info.nlos)++;
   }
   for (std::size_t a = 0; a < anchors; ++a) {  // eq. 10's hypothesised satellites
-    const float az = static_cast<float>(a) * params.anchor_step_deg;
+    const float az = static_cast<float>(a) * anchor_step;
     embed(az, 90.0f, &X_[m * kFeatures]);
     y_[m++] = 1;
     embed(az, 0.0f, &X_[m * kFeatures]);
     y_[m++] = -1;
   }
   info.anchors = static_cast<std::uint16_t>(2 * anchors);
-  const float sigma = params.sigma_deg * kDegToRad;
+  info.sigma_deg = sigma_deg;
+  const float sigma = sigma_deg * kDegToRad;
   const float gamma = 1.0f / (2.0f * sigma * sigma);
   trainer_.tolerance = kSmoTolerance;
   const Status st = trainer_.train(X_, y_, static_cast<int>(m), static_cast<int>(kFeatures), params.C, gamma, model_,

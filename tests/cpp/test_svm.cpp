@@ -63,7 +63,7 @@ double accuracy(const SvmModel& m, const Data& d) {
 TEST_CASE("svm_scratch_sizes") {
   // The documented footprints (header comments, config.hpp).
   CHECK(sizeof(SvmModel) < 5 * 1024);  // 4.6 KiB: what the engine holds
-  CHECK(sizeof(SmoTrainer) < 92 * 1024);  // 91 KiB at 512 points (64 KiB kernel-row cache)
+  CHECK(sizeof(SmoTrainer) < 156 * 1024);  // 155 KiB at 512 points (128 KiB kernel-row cache)
 }
 
 TEST_CASE("svm_separable_sign_and_margin") {

@@ -59,8 +59,8 @@ int predict(const BasicSvmModel<N>& m, const float* x) {
   return decision(m, x) > 0.0f ? 1 : -1;
 }
 
-/// SMO solver. Holds all training scratch inline (sizeof 91 KiB at 512 points, 8 features, of
-/// which 64 KiB are the kernel-row cache);
+/// SMO solver. Holds all training scratch inline (sizeof 155 KiB at 512 points, 8 features, of
+/// which 128 KiB are the kernel-row cache);
 /// keep it as the caller's object (stack of a tool, static of a training task), not in the Engine.
 class SmoTrainer {
  public:
@@ -109,7 +109,7 @@ class SmoTrainer {
   const float* kernel_row(int i);
 
   /// Rows kept: SMO revisits the same few violators (LIBSVM caches rows for the same reason).
-  static constexpr int kCacheRows = 32;
+  static constexpr int kCacheRows = 64;
 
   int n_ = 0;
   int d_ = 0;

@@ -51,6 +51,21 @@ struct SplineParams {
   float ele_bias_deg = 3.0f;         ///< eq. 7 (paper: 3°)
   float adjusted_weight = 3.0f;      ///< rectification: adjusted points weigh 3× (paper)
   int rectify_iterations = 5;        ///< refits at most (0: no rectification)
+
+  /// Dense point sets (GNSS + LEO): from `dense_points` points on (0: never) the dense_* values
+  /// replace window_deg, p, scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations.
+  /// LEO points are mostly low and NLOS, so the highest NLOS per window lies far below the
+  /// boundary; eq. 6's ratio then favours the (nearly unbiased) sky outline, and a stiffer,
+  /// longer rectification pulls the rest into place. Chosen on the training sites (DESIGN.md):
+  /// GNSS+LEO 9.5 pp / 12.1° → 4.1 pp / 9.3° there. 200, above the ~180 points 15 minutes of
+  /// GNSS tracks leave in the accumulator (where these values are worse), below GNSS + 200 LEO.
+  int dense_points = 200;
+  float dense_window_deg = 5.0f;
+  double dense_p = 1e-4;
+  float dense_scene_weight = 0.0f;
+  float dense_ele_bias_deg = 6.0f;
+  float dense_adjusted_weight = 10.0f;
+  int dense_rectify_iterations = 50;
 };
 
 /// What an estimate used (for tables and debugging).
@@ -62,6 +77,7 @@ struct SplineInfo {
   float scene_weight = 0;                              ///< w of eq. 6 (inf when no LOS)
   std::uint8_t rectify_passes = 0;
   std::uint16_t inconsistent_after = 0;                ///< satellites still on the wrong side
+  bool dense = false;                                  ///< the dense_* parameters were used
 };
 
 /// Scratch of one estimate (~18 KB with the spline); construct once, reuse.
@@ -74,6 +90,9 @@ class SplineEstimator {
   /// (building_default_deg where there is no NLOS: open sky). CapacityExceeded over 65535 points.
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                 SplineInfo* info = nullptr);
+
+  /// The parameters an estimate of n points runs with (the dense_* values from dense_points).
+  static SplineParams effective_params(const SplineParams& params, std::size_t n);
 
  private:
   /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points.

@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="UTC of the LEO sky at the first epoch, e.g. 2024-07-16T12:00:00Z (default: the truth "
                         "file's LEO time, else the log's own time)")
     p.add_argument("--tle-max", type=int, default=200, metavar="N",
-                   help="LEO points per epoch at most (an even subset in catalogue order; default 200)")
+                   help="LEO points per epoch at most (the subset spread most evenly over the sky; default 200)")
     p.add_argument("--no-prescan", action="store_true",
                    help="for a UBX file: do not read its navigation data in a first pass (then early epochs "
                         "wait for ephemerides as a live receiver does)")
