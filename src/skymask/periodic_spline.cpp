@@ -126,7 +126,15 @@ void PeriodicSpline::add_node(std::size_t j, float value, float weight) {
 }
 
 Status PeriodicSpline::solve(double p, float* out) {
-  if (!(p > 0.0 && p <= 1.0) || out == nullptr || !any_weight_) return Status::InvalidArgument;
+  if (out == nullptr) return Status::InvalidArgument;
+  const Status st = solve(p);
+  if (st != Status::Ok) return st;
+  for (std::size_t j = 0; j < kN; ++j) out[j] = static_cast<float>(x_[j]);
+  return Status::Ok;
+}
+
+Status PeriodicSpline::solve(double p) {
+  if (!(p > 0.0 && p <= 1.0) || !any_weight_) return Status::InvalidArgument;
   // Normal equations scaled by 1/p: (W + λ T) s = W e with λ = (1 − p) / p.
   // λ Σ_j (s_{j−1} − 2 s_j + s_{j+1})²: every node gets 6λ on the diagonal, −4λ to its
   // neighbours and λ to the second neighbours, cyclically (each pair once).
@@ -189,7 +197,6 @@ Status PeriodicSpline::solve(double p, float* out) {
     }
   }
   backward_solve(x_);
-  for (std::size_t j = 0; j < kN; ++j) out[j] = static_cast<float>(x_[j]);
   return Status::Ok;
 }
 

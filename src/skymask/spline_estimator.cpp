@@ -101,18 +101,16 @@ Status SplineEstimator::outline(const SkyPoint* points, std::size_t n_points, bo
     }
     const std::size_t virtual_points = add_gap_points(points, sky, params, selected);
     (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
-    const Status st = spline_.solve(params.p, out);
+    const Status st = out != nullptr ? spline_.solve(params.p, out) : spline_.solve(params.p);
     if (st == Status::InvalidArgument) {
       use_default = true;  // every selected satellite has weight 0 (LOS at the zenith, NLOS at 0°)
     } else if (st != Status::Ok) {
       return st;
     }
   }
-  if (use_default) {
-    for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = fallback;
-  }
   (sky ? info.sky_default : info.building_default) = use_default;
-  for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = clamp_el(out[i]);
+  if (out == nullptr) return Status::Ok;  // the outline stays in the spline (PeriodicSpline::value)
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = use_default ? fallback : clamp_el(out[i]);
   return Status::Ok;
 }
 
@@ -139,10 +137,13 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices
   for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 
-  // The sky outline goes to out, the building outline to building_.
+  // The sky outline goes to out; the building outline stays in the spline.
   Status s = outline(points, n, true, params, out, info);
-  if (s == Status::Ok) s = outline(points, n, false, params, building_, info);
+  if (s == Status::Ok) s = outline(points, n, false, params, nullptr, info);
   if (s != Status::Ok) return s;
+  const auto building = [&](std::size_t i) {
+    return info.building_default ? params.building_default_deg : clamp_el(spline_.value(i));
+  };
 
   // Eqs. 5–6 with the normalisation of DESIGN.md; no LOS: the sky outline, no NLOS: the building.
   const float w = info.los == 0            ? std::numeric_limits<float>::infinity()
@@ -151,8 +152,8 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   info.scene_weight = w;
   for (std::size_t i = 0; i < kSkymaskBins; ++i) {
     if (info.los == 0) continue;  // out holds the sky outline
-    if (info.nlos == 0) out[i] = building_[i];
-    else out[i] = (out[i] * w + building_[i] / w) / (w + 1.0f / w);
+    if (info.nlos == 0) out[i] = building(i);
+    else out[i] = (out[i] * w + building(i) / w) / (w + 1.0f / w);
   }
 
   // Eq. 7: refit until the classified satellites lie on their side of the boundary: the

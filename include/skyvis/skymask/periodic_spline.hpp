@@ -33,6 +33,10 @@ class PeriodicSpline {
   /// Solves for the points added since reset() and writes the 360 node values to `out`.
   /// InvalidArgument when p is not in (0, 1] or no weight is positive.
   [[nodiscard]] Status solve(double p, float* out);
+  /// The same, keeping the solution inside (value()) for a caller without a buffer of its own.
+  [[nodiscard]] Status solve(double p);
+  /// Node j of the last solution.
+  float value(std::size_t j) const { return static_cast<float>(x_[j]); }
 
   /// reset, add every point, solve. InvalidArgument also for a non-finite or negative input.
   [[nodiscard]] Status fit(const float* az_deg, const float* value, const float* weight, std::size_t n, double p,

@@ -95,7 +95,8 @@ class SplineEstimator {
   static SplineParams effective_params(const SplineParams& params, std::size_t n);
 
  private:
-  /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points.
+  /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points, into
+  /// out, or (out = nullptr) left in the spline unless the default is used (info says which).
   [[nodiscard]] Status outline(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params,
                                float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
@@ -105,7 +106,6 @@ class SplineEstimator {
   /// The selected satellites of one outline (indices into the points; one per window, window
   /// ≥ 1°), ascending azimuth.
   std::uint16_t selected_[kSkymaskBins] = {};
-  float building_[kSkymaskBins] = {};
 };
 
 }  // namespace skyvis::skymask
