@@ -170,15 +170,14 @@ void Engine::on_frame(const ubx::Frame& frame) {
       if (s == Status::Ok) on_nav_time(navtimegps_.iTOW);
       break;
     case k(ubx::kClassNav, ubx::kIdNavSat):
+      // The pending epoch may point at navsat_: a well-formed NAV-SAT of a later epoch first
+      // completes it (on_nav_time), then overwrites the message.
+      if (n >= 8 && n == 8 + 12 * ubx::u1(p + 5)) on_nav_time(ubx::u4(p));
       s = ubx::decode_nav_sat(p, n, navsat_);
       if (s == Status::CapacityExceeded) stats_.dropped_navsat_svs += navsat_.dropped;
       if (s != Status::Ok && s != Status::CapacityExceeded) break;
       have_navsat_ = true;
-      on_nav_time(navsat_.iTOW);
-      if (pending_ && matches_pending(navsat_.iTOW)) {
-        result_.sky_view = navsat_;
-        result_.has_sky_view = true;
-      }
+      if (pending_ && matches_pending(navsat_.iTOW)) result_.sky_view = &navsat_;
       break;
     case k(ubx::kClassNav, ubx::kIdNavEoe):
       if (n != 4) {
@@ -223,7 +222,7 @@ void Engine::begin_epoch(std::uint16_t week, double tow_s) {
   result_.dropped_measurements = 0;
   result_.receiver = ReceiverFix{};
   result_.receiver_clock = ReceiverClock{};
-  result_.has_sky_view = false;
+  result_.sky_view = nullptr;
   pending_ = true;
 }
 
@@ -259,10 +258,7 @@ void Engine::attach_receiver_fix() {
     result_.receiver_clock = ReceiverClock{true, static_cast<double>(navclock_.clkB),
                                            static_cast<double>(navclock_.clkD)};
   }
-  if (have_navsat_ && matches_pending(navsat_.iTOW)) {
-    result_.sky_view = navsat_;
-    result_.has_sky_view = true;
-  }
+  if (have_navsat_ && matches_pending(navsat_.iTOW)) result_.sky_view = &navsat_;
 }
 
 void Engine::process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,

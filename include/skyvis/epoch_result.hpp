@@ -109,8 +109,9 @@ struct EpochResult {
   FixedVector<SatelliteRow, kMaxSkySatellites> sats;
   std::uint16_t dropped_sky_satellites = 0;  ///< satellites over kMaxSkySatellites this epoch
   skymask::SkymaskOutput skymask;  ///< stage 5 (skymask/skymask_stage.hpp)
-  bool has_sky_view = false;  ///< NAV-SAT of this epoch present
-  ubx::NavSat sky_view;
+  /// NAV-SAT of this epoch (the engine's own message, valid during on_epoch: copy it to keep
+  /// it), or nullptr. A pointer, not a copy, saves the image 2 KB.
+  const ubx::NavSat* sky_view = nullptr;
 };
 
 }  // namespace skyvis

@@ -113,9 +113,20 @@ py::dict mon_ver_dict(const ubx::MonVer& v) {
 namespace {
 
 // Collects epochs while the GIL is released; converted to Python afterwards.
+/// Copies every epoch and its NAV-SAT (EpochResult::sky_view points into the engine and is
+/// valid only during on_epoch).
 struct CollectingSink final : EpochSink {
-  std::vector<std::unique_ptr<EpochResult>> epochs;
-  void on_epoch(const EpochResult& e) override { epochs.push_back(std::make_unique<EpochResult>(e)); }
+  struct Collected {
+    std::unique_ptr<EpochResult> epoch;
+    std::unique_ptr<ubx::NavSat> sky_view;
+  };
+  std::vector<Collected> epochs;
+  void on_epoch(const EpochResult& e) override {
+    Collected c{std::make_unique<EpochResult>(e), nullptr};
+    if (e.sky_view != nullptr) c.sky_view = std::make_unique<ubx::NavSat>(*e.sky_view);
+    c.epoch->sky_view = c.sky_view.get();
+    epochs.push_back(std::move(c));
+  }
 };
 
 py::dict solution_dict(const Solution& s) {
@@ -195,8 +206,8 @@ py::dict epoch_dict(const EpochResult& e) {
   info["epoch_points"] = sk.epoch_points;
   info["side_points"] = sk.side_points;
   d["skymask_info"] = info;
-  d["sky_view"] = e.has_sky_view ? py::object(to_array(e.sky_view.svs.data(), e.sky_view.svs.size()))
-                                 : py::object(py::none());
+  d["sky_view"] = e.sky_view != nullptr ? py::object(to_array(e.sky_view->svs.data(), e.sky_view->svs.size()))
+                                        : py::object(py::none());
   return d;
 }
 
@@ -252,7 +263,7 @@ class PySkyPointSource final : public skymask::SkyPointSource {
 
 py::list to_list(CollectingSink& sink) {
   py::list out;
-  for (const auto& e : sink.epochs) out.append(epoch_dict(*e));
+  for (const auto& c : sink.epochs) out.append(epoch_dict(*c.epoch));
   return out;
 }
 
