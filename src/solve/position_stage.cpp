@@ -249,14 +249,14 @@ void PositionStage::build_measurements(const nav::EphemerisStore& eph, const Epo
       }
     }
     s.pseudorange_corrected_m = corrected;
-    s.elevation_deg = el;
+    s.elevation_deg = static_cast<float>(el);
     // RINEX files without S observations: an unknown C/N0 counts as strong (σ0 only).
-    s.cn0_dbhz = std::isfinite(m.cn0_dbhz) ? m.cn0_dbhz : config_.solver.cn0_T_dbhz;
-    s.model_variance_m2 = model_var;
-    s.noise_factor = m.gnss_id == 6 ? kGlonassNoiseFactor : 1.0;
+    s.cn0_dbhz = std::isfinite(m.cn0_dbhz) ? m.cn0_dbhz : static_cast<float>(config_.solver.cn0_T_dbhz);
+    s.model_variance_m2 = static_cast<float>(model_var);
+    s.noise_factor = static_cast<float>(m.gnss_id == 6 ? kGlonassNoiseFactor : 1.0);
     s.system_index = clock_slot(m.gnss_id);
     s.include = include == nullptr || include[c.meas_index];
-    s.correction_m = correction_m == nullptr ? 0.0 : correction_m[c.meas_index];
+    s.correction_m = correction_m == nullptr ? 0.0f : correction_m[c.meas_index];
     (void)solver_in_.push_back(s);
   }
 }

@@ -404,9 +404,9 @@ Status solve_position(Span<const SolverMeasurement> meas, const SolverConfig& cf
       use = MeasurementUse::Invalid;
     }
     // Capacity was checked above, so these cannot fail.
-    (void)out.residual_m.push_back(v);
-    (void)out.weight.push_back(valid[i] && lin.geometry_ok[i] ? lin.w[i] : 0.0);
-    (void)out.elevation_deg.push_back(valid[i] ? lin.el_deg[i] : kNaN);
+    (void)out.residual_m.push_back(static_cast<float>(v));
+    (void)out.weight.push_back(static_cast<float>(valid[i] && lin.geometry_ok[i] ? lin.w[i] : 0.0));
+    (void)out.elevation_deg.push_back(static_cast<float>(valid[i] ? lin.el_deg[i] : kNaN));
     (void)out.used.push_back(used);
     (void)out.use.push_back(use);
   }

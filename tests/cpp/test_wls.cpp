@@ -78,8 +78,8 @@ std::vector<SolverMeasurement> make_meas(const Site& s, const std::vector<AzEl>&
     for (int k = 0; k < 3; ++k) m.sat_pos_m[k] = p(k);
     const Eigen::Vector3d r0(s.ecef[0], s.ecef[1], s.ecef[2]);
     m.pseudorange_corrected_m = (p - r0).norm() + (a.sys == 0 ? kClock0_m : kClock1_m);
-    m.elevation_deg = a.el;
-    m.cn0_dbhz = cn0_dbhz;
+    m.elevation_deg = static_cast<float>(a.el);
+    m.cn0_dbhz = static_cast<float>(cn0_dbhz);
     m.system_index = a.sys;
     out.push_back(m);
   }
@@ -368,7 +368,7 @@ TEST_CASE("weight models against their formulas") {
   CHECK(pos_error(r, s) < 1e-4);
   for (std::size_t i = 0; i < meas.size(); ++i) {
     CHECK(r.weight[i] ==
-          doctest::Approx(1.0 / variance_cn0_elevation(kSky[i].el, 35.0, c)).epsilon(1e-9));
+          doctest::Approx(1.0 / variance_cn0_elevation(kSky[i].el, 35.0, c)).epsilon(1e-6));  // stored as float
   }
   c.mode = Mode::Ls;
   REQUIRE(solve_position(span_of(meas), c, kZero, r) == Status::Ok);

@@ -24,19 +24,21 @@ struct SolverMeasurement {
   double sat_pos_m[3] = {0, 0, 0};     ///< satellite ECEF in the frame of the reception time [m]
                                        ///< (Sagnac already applied: the solver uses |sat - rx|)
   double pseudorange_corrected_m = 0;  ///< P + c·dt_sv − iono − tropo − c·group delay [m]
-  double elevation_deg = 0;            ///< caller's elevation [deg]; informative only — the
+  // The inputs below are single precision (a few significant digits each): 56 bytes a row
+  // instead of 88 keeps the positioning stage 2 KB smaller.
+  float elevation_deg = 0;             ///< caller's elevation [deg]; informative only — the
                                        ///< solver recomputes it from its own position estimate
-  double cn0_dbhz = 0;                 ///< carrier-to-noise density [dB-Hz] (Cn0Elevation weights)
+  float cn0_dbhz = 0;                  ///< carrier-to-noise density [dB-Hz] (Cn0Elevation weights)
   std::uint8_t system_index = 0;       ///< receiver-clock index 0..kMaxClockSystems-1
   bool include = true;                 ///< false: excluded by the caller (WLS-NE)
-  double correction_m = 0;             ///< subtracted from the pseudorange (WLS-NC NLOS delay) [m]
+  float correction_m = 0;              ///< subtracted from the pseudorange (WLS-NC NLOS delay) [m]
   /// Variance of the errors the receiver-noise models do not cover — broadcast orbit/clock
   /// (URA/SISA), ionosphere and troposphere model residuals, code biases — added to the WLS
   /// variance [m²] (RTKLIB pntpos varerr + vare + vion + vtrp).
-  double model_variance_m2 = 0;
+  float model_variance_m2 = 0;
   /// Factor on the receiver-noise variance of this system (RTKLIB EFACT: 1.5 for GLONASS,
   /// whose FDMA inter-channel biases u-blox does not calibrate) [-].
-  double noise_factor = 1.0;
+  float noise_factor = 1.0f;
 };
 
 enum class Mode : std::uint8_t {
@@ -113,9 +115,10 @@ struct SolverResult {
   /// Per input measurement (same index). Residual = corrected pseudorange − correction −
   /// |sat − rx| − clock at the final solution, also for unused measurements (NaN when its
   /// system has no clock in the solution or the input is invalid) [m]; weight 1/σ² [1/m²].
-  FixedVector<double, kMaxSolveSatellites> residual_m;
-  FixedVector<double, kMaxSolveSatellites> weight;
-  FixedVector<double, kMaxSolveSatellites> elevation_deg;  ///< at the final position [deg]
+  /// Single precision, as the epoch's measurement table stores them (the solve runs in double).
+  FixedVector<float, kMaxSolveSatellites> residual_m;
+  FixedVector<float, kMaxSolveSatellites> weight;
+  FixedVector<float, kMaxSolveSatellites> elevation_deg;  ///< at the final position [deg]
   FixedVector<bool, kMaxSolveSatellites> used;
   FixedVector<MeasurementUse, kMaxSolveSatellites> use;
 };
