@@ -58,8 +58,8 @@ std::size_t SplineEstimator::select(const SkyPoint* points, std::size_t n_points
   return n;  // ascending azimuth: windows are visited in order
 }
 
-std::size_t SplineEstimator::add_gap_points(const SkyPoint* points, bool sky, const SplineParams& params,
-                                            std::size_t n_selected) {
+std::size_t SplineEstimator::add_gap_points(PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                            const SplineParams& params, std::size_t n_selected) {
   // Table 2 on the circle: the gap after selected point i runs to point i+1 (the last wraps
   // to the first + 360°). Virtual points go straight into the spline.
   std::size_t added = 0;
@@ -75,33 +75,33 @@ std::size_t SplineEstimator::add_gap_points(const SkyPoint* points, bool sky, co
     if (gap <= params.large_gap_deg) {
       for (int m = 1; m <= 2; ++m, ++added) {
         const float t = static_cast<float>(m) / 3.0f, el = e0 + t * (e1 - e0);
-        spline_.add(a0 + t * gap, el, outline_weight(sky, el, params.k));
+        spline.add(a0 + t * gap, el, outline_weight(sky, el, params.k));
       }
     } else {
       const int parts = static_cast<int>(std::ceil(gap / params.window_deg));
       for (int m = 1; m < parts; ++m, ++added)
-        spline_.add(a0 + gap * static_cast<float>(m) / static_cast<float>(parts), fill,
+        spline.add(a0 + gap * static_cast<float>(m) / static_cast<float>(parts), fill,
                     outline_weight(sky, fill, params.k));
     }
   }
   return added;
 }
 
-Status SplineEstimator::outline(const SkyPoint* points, std::size_t n_points, bool sky, const SplineParams& params,
-                                float* out, SplineInfo& info) {
+Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n_points, bool sky,
+                                const SplineParams& params, float* out, SplineInfo& info) {
   const std::size_t selected = select(points, n_points, sky, params);
   (sky ? info.sky_selected : info.building_selected) = static_cast<std::uint16_t>(selected);
   const float fallback = sky ? params.no_sky_deg : params.building_default_deg;
   bool use_default = selected < static_cast<std::size_t>(params.min_selected);
   if (!use_default) {
-    spline_.reset();
+    spline.reset();
     for (std::size_t i = 0; i < selected; ++i) {
       const SkyPoint& p = points[selected_[i]];
-      spline_.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
+      spline.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
     }
-    const std::size_t virtual_points = add_gap_points(points, sky, params, selected);
+    const std::size_t virtual_points = add_gap_points(spline, points, sky, params, selected);
     (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
-    const Status st = out != nullptr ? spline_.solve(params.p, out) : spline_.solve(params.p);
+    const Status st = out != nullptr ? spline.solve(params.p, out) : spline.solve(params.p);
     if (st == Status::InvalidArgument) {
       use_default = true;  // every selected satellite has weight 0 (LOS at the zenith, NLOS at 0°)
     } else if (st != Status::Ok) {
@@ -137,12 +137,15 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices
   for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 
+  // The spline's 11 KB are transient: on the stack of this call, not in the estimator (an
+  // image budgets its stack for the deepest chain anyway; DESIGN.md, firmware footprint).
+  PeriodicSpline spline;
   // The sky outline goes to out; the building outline stays in the spline.
-  Status s = outline(points, n, true, params, out, info);
-  if (s == Status::Ok) s = outline(points, n, false, params, nullptr, info);
+  Status s = outline(spline, points, n, true, params, out, info);
+  if (s == Status::Ok) s = outline(spline, points, n, false, params, nullptr, info);
   if (s != Status::Ok) return s;
   const auto building = [&](std::size_t i) {
-    return info.building_default ? params.building_default_deg : clamp_el(spline_.value(i));
+    return info.building_default ? params.building_default_deg : clamp_el(spline.value(i));
   };
 
   // Eqs. 5–6 with the normalisation of DESIGN.md; no LOS: the sky outline, no NLOS: the building.
@@ -160,20 +163,20 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   // boundary sampled every degree (weight k/10) plus every inconsistent satellite moved
   // ele_bias to its side at adjusted_weight·k.
   for (int pass = 0; pass < params.rectify_iterations; ++pass) {
-    spline_.reset();
-    for (std::size_t i = 0; i < kSkymaskBins; ++i) spline_.add_node(i, out[i], params.k / 10.0f);
+    spline.reset();
+    for (std::size_t i = 0; i < kSkymaskBins; ++i) spline.add_node(i, out[i], params.k / 10.0f);
     std::size_t inconsistent = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const SkyPoint& p = points[i];
       const float b = boundary_at(out, p.azimuth_deg);
       if (p.los ? p.elevation_deg >= b : p.elevation_deg <= b) continue;
       ++inconsistent;
-      spline_.add(p.azimuth_deg,
+      spline.add(p.azimuth_deg,
                   clamp_el(p.los ? p.elevation_deg - params.ele_bias_deg : p.elevation_deg + params.ele_bias_deg),
                   params.adjusted_weight * params.k);
     }
     if (inconsistent == 0) break;
-    const Status fs = spline_.solve(params.p, out);
+    const Status fs = spline.solve(params.p, out);
     if (fs != Status::Ok) return fs;
     for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = clamp_el(out[i]);
     info.rectify_passes = static_cast<std::uint8_t>(pass + 1);

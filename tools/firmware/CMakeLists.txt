@@ -18,7 +18,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/../../python/skyvis/data/los_nlos_svm.txt 
 configure_file(svm_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/svm_model.cpp @ONLY)
 
 add_executable(skyvis_fw main.cpp startup.cpp syscalls.cpp ${CMAKE_CURRENT_BINARY_DIR}/svm_model.cpp)
-set_target_properties(skyvis_fw PROPERTIES SUFFIX ".elf")
+set_target_properties(skyvis_fw PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cortex_m7.ld)
 target_link_libraries(skyvis_fw PRIVATE skyvis_core m)
 target_link_options(skyvis_fw PRIVATE
   -T${CMAKE_CURRENT_SOURCE_DIR}/cortex_m7.ld

@@ -7,8 +7,9 @@ MEMORY
   FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 2048K
   RAM   (rwx) : ORIGIN = 0x24000000, LENGTH = 512K
 }
-/* 12 KiB: the worst call chain measured by tools/footprint.py is 9.8 KiB (the solver). */
-STACK_BUDGET = 12K;
+/* 15 KiB: the worst call chain measured by tools/footprint.py is 13.4 KiB (the skymask stage,
+ * whose 11 KB spline scratch lives on the stack, not in .bss). */
+STACK_BUDGET = 15K;
 ENTRY(Reset_Handler)
 
 SECTIONS

@@ -80,7 +80,8 @@ struct SplineInfo {
   bool dense = false;                                  ///< the dense_* parameters were used
 };
 
-/// Scratch of one estimate (~18 KB with the spline); construct once, reuse.
+/// Scratch of one estimate (~1 KB; estimate() puts the 11 KB PeriodicSpline on its stack);
+/// construct once, reuse.
 class SplineEstimator {
  public:
   /// Estimates the skymask of n normalised points (normalise_points: azimuth in [0, 360),
@@ -97,12 +98,12 @@ class SplineEstimator {
  private:
   /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points, into
   /// out, or (out = nullptr) left in the spline unless the default is used (info says which).
-  [[nodiscard]] Status outline(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params,
-                               float* out, SplineInfo& info);
+  [[nodiscard]] Status outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n, bool sky,
+                               const SplineParams& params, float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
-  std::size_t add_gap_points(const SkyPoint* points, bool sky, const SplineParams& params, std::size_t n_selected);
+  std::size_t add_gap_points(PeriodicSpline& spline, const SkyPoint* points, bool sky, const SplineParams& params,
+                             std::size_t n_selected);
 
-  PeriodicSpline spline_;
   /// The selected satellites of one outline (indices into the points; one per window, window
   /// ≥ 1°), ascending azimuth.
   std::uint16_t selected_[kSkymaskBins] = {};
