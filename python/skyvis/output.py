@@ -309,7 +309,8 @@ def format_counters(stats: dict) -> str:
         f"NAV-SAT entries {stats['dropped_navsat_svs']}, SFRBX {stats['dropped_sfrbx']}, "
         f"MON-VER extensions {stats['dropped_monver_extensions']}, "
         f"satellite-table rows {stats['dropped_sky_satellites']}, "
-        f"satellites over the solver capacity {stats['dropped_solve_satellites']}"
+        f"satellites over the solver capacity {stats['dropped_solve_satellites']}, "
+        f"skymask points {stats['dropped_skymask_points']}"
     )
     lines.append(f"epochs: {stats['epochs']}, with a skyvis fix: {stats['epochs_with_fix']}")
     nav = stats.get("nav", {})

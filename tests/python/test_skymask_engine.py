@@ -128,3 +128,17 @@ def test_cli_summary_reports_the_sky_visibility():
     line = next(s for s in r.stdout.splitlines() if s.startswith("sky visibility (spline): mean"))
     vis = [e.sky_visibility for e in replay(BUNDLED_LOG) if e.sky_visibility is not None]  # as the CLI: prescan
     assert f"mean {100 * sum(vis) / len(vis):.1f} %" in line and f"over {len(vis)} epochs" in line, line
+
+
+def test_skymask_capacity_overflow_is_counted_and_reported():
+    from skyvis import _core
+
+    def many(week, tow, rx):  # more distinct points a second than the skymask holds
+        n = _core.MAX_SKYMASK_POINTS + 50
+        return np.linspace(0, 359, n), np.full(n, 45.0) + (tow % 10), np.ones(n, bool)
+
+    eng = Engine(skymask_window_s=900)
+    eng.set_sky_point_source(many)
+    eps = eng.feed(BUNDLED_LOG.read_bytes()) + eng.flush()
+    assert max(e.skymask_info["points"] for e in eps) == _core.MAX_SKYMASK_POINTS
+    assert eng.stats()["dropped_skymask_points"] > 0
