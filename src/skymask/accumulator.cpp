@@ -67,6 +67,11 @@ bool Accumulator::begin_epoch(double t_s) {
 
 Status Accumulator::add_point(const SkyPoint& p) {
   if (!have_time_ || !points_normalised(&p, 1)) return Status::InvalidArgument;
+  insert(p);
+  return Status::Ok;
+}
+
+void Accumulator::insert(const SkyPoint& p) {
   // Nearest stored point of an earlier epoch within the separation.
   const float sep = params_.min_separation_deg;
   int nearest = -1;
@@ -87,7 +92,7 @@ Status Accumulator::add_point(const SkyPoint& p) {
   if (nearest >= 0) {
     if (points_[nearest].los != p.los) points_[nearest] = p;  // the newer evidence wins
     age_base_s_[nearest] = now_s_;
-    return Status::Ok;
+    return;
   }
   if (n_ == kMaxSkymaskPoints) {  // full: drop the oldest
     std::size_t oldest = 0;
@@ -105,16 +110,12 @@ Status Accumulator::add_point(const SkyPoint& p) {
   points_[n_] = p;
   age_base_s_[n_] = now_s_;
   ++n_;
-  return Status::Ok;
 }
 
 Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
   if (!std::isfinite(t_s) || !points_normalised(points, n)) return Status::InvalidArgument;
   begin_epoch(t_s);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Status st = add_point(points[k]);
-    if (st != Status::Ok) return st;
-  }
+  for (std::size_t k = 0; k < n; ++k) insert(points[k]);  // checked above
   return Status::Ok;
 }
 

@@ -59,6 +59,7 @@ class Accumulator {
 
  private:
   void expire(double t_s);
+  void insert(const SkyPoint& p);  ///< add_point without the checks
   void erase(std::size_t i);
 
   AccumulatorParams params_;
