@@ -201,3 +201,43 @@ def test_drive_moves_along_the_waypoints(tmp_path):
     step = [math.dist(a["enu"][:2], b["enu"][:2]) for a, b in zip(truth, truth[1:])]
     assert len(truth) == 30 and np.allclose(step, 5.0, atol=0.01)  # 5 m/s at 1 Hz
     assert len({tuple(t["skymask"][:5]) for t in truth}) > 1  # the skyline changes along the street
+
+
+@needs_shared
+def test_static_multipath_is_a_gauss_markov_process(tmp_path):
+    """Code minus carrier of a LOS signal is 2·iono + multipath + λN: with the thermal noise off,
+    its epoch-to-epoch change divided by σ(el) has variance 2(1 − e^(−Δt/τ)) for the
+    Gauss–Markov process of a static receiver (0.033 at τ = 60 s) — white noise would give 2.
+    Decoded by pyubx2, independently of the engine."""
+    import io
+
+    from pyubx2 import UBXReader
+
+    from skyvis.sim.signal_model import SignalParams, multipath_sigma
+
+    text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
+        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace(
+        "duration_s = 60", "duration_s = 300").replace(
+        "noise = false", "code_noise_m_at_45 = 0.0\ncn0_noise_db = 0.0\ndoppler_noise_hz = 0.0")
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    el = {}
+    for t in simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"):
+        for s in t["sats"]:
+            el[(round(t["tow"], 3), s["gnss"], s["sv"])] = s["el"]
+    lam = {0: 299792458.0 / 1575.42e6, 2: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
+    series: dict = {}
+    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "open_exact_A.ubx").read_bytes())):
+        if msg.identity != "RXM-RAWX":
+            continue
+        for k in range(1, msg.numMeas + 1):
+            g = lambda f: getattr(msg, f"{f}_{k:02d}")  # noqa: E731
+            key = (g("gnssId"), g("svId"))
+            e = el[(round(msg.rcvTow, 3),) + key]
+            cmc = g("prMes") - lam[key[0]] * g("cpMes")
+            series.setdefault(key, []).append((cmc, multipath_sigma(SignalParams(), e)))
+    # λN is constant and σ(el) changes slowly: difference first, then normalise.
+    steps = np.concatenate([np.diff(v[:, 0]) / v[1:, 1] for v in map(np.array, series.values()) if len(v) > 10])
+    expected = 2.0 * (1.0 - math.exp(-1.0 / SignalParams().multipath_tau_s))
+    print(f"var(Δ multipath / σ) = {steps.var():.4f} over {len(steps)} steps, Gauss–Markov {expected:.4f}")
+    assert len(steps) > 1000
+    assert 0.8 * expected < steps.var() < 1.25 * expected

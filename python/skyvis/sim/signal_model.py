@@ -11,13 +11,21 @@ Parameters and their published sources (all overridable in the scenario's [signa
   elevation); C/N0 noise σ 1.5 dB; tracking threshold 20 dB-Hz (u-blox F9 acquisition/tracking
   sensitivity ≈ −160 dBm ≈ 14 dB-Hz; 20 keeps a margin for the weakest reflections).
 * Code noise σ = ``code_noise_m_at_45`` · 10^((45 − C/N0)/20) with 0.3 m at 45 dB-Hz (DLL
-  thermal noise scales with 1/sqrt(C/N0)); multipath of LOS signals: zero-mean with
-  σ = ``los_multipath_m`` / sin el, 0.5 m (Kaplan & Hegarty 2017 §6).
+  thermal noise scales with 1/sqrt(C/N0)), white from epoch to epoch; multipath of LOS signals:
+  zero-mean with σ = ``los_multipath_m`` / sin el, 0.5 m (Kaplan & Hegarty 2017 §6).
+* The multipath is time-correlated for a static receiver: a first-order Gauss–Markov process
+  per satellite with correlation time ``multipath_tau_s`` = 60 s. Why 60 s: a reflector at
+  distance d changes the extra path at ~2·d·ω (ω ≈ 7e-5 rad/s, the sky motion of a MEO
+  satellite), so the multipath phase turns once per λ / (2·d·ω), ~30–140 s for walls at
+  10–50 m (ground reflections at 1.5 m: ~15 min). White multipath at 1 Hz would put metres per
+  second into Δpseudorange/Δt, which real receivers do not show for LOS signals. A moving
+  receiver decorrelates it within an epoch, so there it is white.
 * NLOS extra path of a reflection off a vertical wall at perpendicular distance d:
   γ = 2·d·cos el·cos(az − az_wall_normal) (paper 003 eqs. 9–11 with θ1 = θ2 = el; DESIGN.md).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from typing import Optional
 
@@ -38,6 +46,7 @@ class SignalParams:
     tracking_threshold_dbhz: float = 20.0
     code_noise_m_at_45: float = 0.3
     los_multipath_m: float = 0.5
+    multipath_tau_s: float = 60.0  #: correlation time of the multipath of a static receiver
     doppler_noise_hz: float = 0.05
     noise: bool = True  #: False: every random term is zero (exact measurements)
 
@@ -177,3 +186,30 @@ def cn0_los(params: SignalParams, el_deg: np.ndarray) -> np.ndarray:
 
 def code_sigma(params: SignalParams, cn0: np.ndarray) -> np.ndarray:
     return params.code_noise_m_at_45 * 10.0 ** ((45.0 - cn0) / 20.0)
+
+
+def multipath_sigma(params: SignalParams, el_deg: float) -> float:
+    """Standard deviation [m] of the code multipath of a LOS signal at elevation el_deg."""
+    return params.los_multipath_m / max(math.sin(math.radians(el_deg)), 0.1)
+
+
+class MultipathProcess:
+    """Unit-variance first-order Gauss–Markov state per satellite, u_k = φ·u_k−1 + √(1−φ²)·w_k
+    with φ = exp(−Δt/τ); the multipath is σ(el)·u. τ = 0 (or a moving receiver) gives white
+    noise. A satellite that stops being tracked starts afresh (a new draw from the stationary
+    distribution) when it returns."""
+
+    def __init__(self, tau_s: float, dt_s: float, rng: np.random.Generator) -> None:
+        self.phi = math.exp(-dt_s / tau_s) if tau_s > 0.0 else 0.0
+        self.rng = rng
+        self.state: dict = {}
+
+    def next(self, key) -> float:
+        w = float(self.rng.normal())
+        u = self.state.get(key)
+        u = w if u is None else self.phi * u + math.sqrt(1.0 - self.phi * self.phi) * w
+        self.state[key] = u
+        return u
+
+    def drop(self, key) -> None:
+        self.state.pop(key, None)

@@ -27,8 +27,8 @@ import numpy as np
 from skyvis.engine import Engine
 from skyvis.geodesy import geodetic_to_ecef
 from skyvis.sim.scenario import Point, Scenario, ScenarioError
-from skyvis.sim.signal_model import (BLOCKED, LOS, NLOS, NOT_TRACKED, ReflectionCache, Walls, cn0_los,
-                                     code_sigma, reflection)
+from skyvis.sim.signal_model import (BLOCKED, LOS, NLOS, NOT_TRACKED, MultipathProcess, ReflectionCache,
+                                     Walls, cn0_los, code_sigma, multipath_sigma, reflection)
 from skyvis.sim.ubx_writer import UbxLogWriter, read_sfrbx_frames
 
 C = 299792458.0
@@ -155,6 +155,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
     ubx_path, truth_path = out_dir / f"{stem}.ubx", out_dir / f"{stem}.truth.jsonl"
     ambiguity: dict = {}
     lock_start: dict = {}
+    multipath = MultipathProcess(params.multipath_tau_s if track.static else 0.0, dt, rng)
     counts = {LOS: 0, NLOS: 0, NOT_TRACKED: 0, BLOCKED: 0}
     static_cache = None
     leo = None
@@ -218,9 +219,10 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
                              None if reflector is None else round(reflector, 2), "cn0": round(cn0, 2)})
                 if state not in (LOS, NLOS):
                     lock_start.pop((gnss, sv), None)
+                    multipath.drop((gnss, sv))
                     continue
                 rows.append(_measurement(p, gnss, sv, clk, scenario.clock_drift_s_s, extra, cn0, el, state,
-                                         params, rng, ambiguity, lock_start, t_true))
+                                         params, rng, ambiguity, lock_start, t_true, multipath))
             tag_week, tag_tow = int(t_tag // WEEK_S), t_tag % WEEK_S
             writer.write_rawx(tag_week, tag_tow, LEAP_S, rows)
             if scenario.nav_pvt:  # the receiver's own fix: here the truth, as a perfect receiver
@@ -247,7 +249,8 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             "counts": counts, "frames": dict(writer.counts)}
 
 
-def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, ambiguity, lock_start, t_true):
+def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, ambiguity, lock_start, t_true,
+                 multipath):
     from skyvis.sim.ubx_writer import RawxMeasurement
 
     sig, f = PRIMARY[gnss]
@@ -261,11 +264,15 @@ def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, am
     # The satellite clock of this signal is bias − group delay (TGD/BGD), as the engine models it.
     gd = float(p["group_delay_primary_s"])
     sigma = float(code_sigma(params, np.array([cn0]))[0])
-    multipath = params.los_multipath_m / max(math.sin(math.radians(el)), 0.1) if state == LOS else 0.0
-    n_code = (rng.normal(0.0, sigma) + rng.normal(0.0, multipath)) if params.noise else 0.0
+    key = (gnss, sv)
+    n_code = 0.0
+    if params.noise:
+        # The multipath state runs while the satellite is tracked (LOS or NLOS: its environment
+        # does not jump when the label changes); a LOS signal carries it.
+        u = multipath.next(key)
+        n_code = rng.normal(0.0, sigma) + (multipath_sigma(params, el) * u if state == LOS else 0.0)
     common = float(p["range_m"]) + C * (clk - (float(p["clock_bias_s"]) - gd)) + float(p["tropo_m"]) + extra
     pr = common + iono + n_code
-    key = (gnss, sv)
     if key not in ambiguity:
         ambiguity[key] = float(rng.integers(-2 ** 20, 2 ** 20)) if params.noise else 0.0
     cp = (common - iono) / lam + ambiguity[key]
