@@ -241,3 +241,41 @@ def test_static_multipath_is_a_gauss_markov_process(tmp_path):
     print(f"var(Δ multipath / σ) = {steps.var():.4f} over {len(steps)} steps, Gauss–Markov {expected:.4f}")
     assert len(steps) > 1000
     assert 0.8 * expected < steps.var() < 1.25 * expected
+
+
+@needs_shared
+def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path):
+    """Noise off: the carrier phase carries range, clocks, troposphere and (advanced) ionosphere,
+    so its change over an epoch must equal the mean of the two Dopplers — also near the horizon,
+    where the troposphere alone changes by up to metres per second. Decoded by pyubx2."""
+    import io
+
+    from pyubx2 import UBXReader
+
+    text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
+        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace("duration_s = 60", "duration_s = 120")
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    el = {}
+    for t in simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"):
+        for s in t["sats"]:
+            el[(s["gnss"], s["sv"])] = min(el.get((s["gnss"], s["sv"]), 90.0), s["el"])
+    lam = {0: 299792458.0 / 1575.42e6, 2: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
+    series: dict = {}
+    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "open_exact_A.ubx").read_bytes())):
+        if msg.identity == "RXM-RAWX":
+            for k in range(1, msg.numMeas + 1):
+                g = lambda f: getattr(msg, f"{f}_{k:02d}")  # noqa: E731
+                series.setdefault((g("gnssId"), g("svId")), []).append((g("cpMes"), g("doMes")))
+    worst = {}
+    for key, v in series.items():
+        v = np.array(v)
+        mismatch = lam[key[0]] * (np.diff(v[:, 0]) + 0.5 * (v[1:, 1] + v[:-1, 1]))  # [m/s]
+        # The median: a new ephemeris set moves a satellite by centimetres once, as it should.
+        worst[key] = float(np.median(np.abs(mismatch)))
+    low = min(el, key=el.get)
+    print(f"median |Δφ/Δt + D̄|·λ: lowest satellite {low} at {el[low]:.1f}° {worst[low]:.5f} m/s; "
+          f"worst satellite {max(worst.values()):.5f} m/s")
+    # Without the delay rates in the Doppler the 7° satellite shows 1 cm/s (the troposphere), the
+    # GPS satellites 1–2 mm/s (the Sagnac term of the range): it must include a low satellite.
+    assert el[low] < 10.0
+    assert max(worst.values()) < 0.002

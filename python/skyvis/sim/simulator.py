@@ -188,6 +188,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             rx = geodetic_to_ecef(lat, lon, h)
             week, tow = int(t_true // WEEK_S), t_true % WEEK_S
             pred = source.engine.predict_satellites(week, tow, rx, systems)
+            delay_rate = _delay_rates(source.engine, t_true, rx, systems)
             if k == 0 and len(pred) == 0:
                 raise ScenarioError(f"no satellite of {systems} has a valid ephemeris at the start "
                                     f"(GPS week {week}, tow {tow:.0f} s): outside the ephemeris source's validity")
@@ -222,7 +223,8 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
                     multipath.drop((gnss, sv))
                     continue
                 rows.append(_measurement(p, gnss, sv, clk, scenario.clock_drift_s_s, extra, cn0, el, state,
-                                         params, rng, ambiguity, lock_start, t_true, multipath))
+                                         params, rng, ambiguity, lock_start, t_true, multipath,
+                                         delay_rate.get((gnss, sv))))
             tag_week, tag_tow = int(t_tag // WEEK_S), t_tag % WEEK_S
             writer.write_rawx(tag_week, tag_tow, LEAP_S, rows)
             if scenario.nav_pvt:  # the receiver's own fix: here the truth, as a perfect receiver
@@ -249,8 +251,25 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             "counts": counts, "frames": dict(writer.counts)}
 
 
+#: Half step [s] of the central difference that gives the delay rates.
+DELAY_RATE_STEP_S = 0.05
+
+
+def _delay_rates(engine, t_true, rx, systems) -> dict:
+    """{(gnss, sv): (d range/dt [m/s] with the Sagnac term, d tropo/dt [m/s], d iono/dt [m/s]
+    at the model's reference frequency, d satellite clock/dt [s/s] with its relativistic
+    term)}: the carrier sees every delay change, so the Doppler must carry all their rates —
+    near the horizon the troposphere alone changes by centimetres to metres per second."""
+    h = DELAY_RATE_STEP_S
+    ahead, behind = ({(int(p["gnss_id"]), int(p["sv_id"])): np.array(
+        [float(p["range_m"]), float(p["tropo_m"]), float(p["iono_m"]), float(p["clock_bias_s"])])
+        for p in engine.predict_satellites(int(t // WEEK_S), t % WEEK_S, rx, systems)}
+        for t in (t_true + h, t_true - h))
+    return {k: tuple((a - behind[k]) / (2 * h)) for k, a in ahead.items() if k in behind}
+
+
 def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, ambiguity, lock_start, t_true,
-                 multipath):
+                 multipath, delay_rate):
     from skyvis.sim.ubx_writer import RawxMeasurement
 
     sig, f = PRIMARY[gnss]
@@ -276,7 +295,12 @@ def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, am
     if key not in ambiguity:
         ambiguity[key] = float(rng.integers(-2 ** 20, 2 ** 20)) if params.noise else 0.0
     cp = (common - iono) / lam + ambiguity[key]
-    rate = float(p["range_rate_m_s"]) + C * (drift - float(p["clock_drift_s_s"]))
+    # The carrier's rate: geometry, the clocks, the troposphere's delay rate and the ionosphere's
+    # with the sign of its phase advance.
+    range_rate, tropo_rate, iono_rate_ref, clock_rate = delay_rate if delay_rate is not None else (
+        float(p["range_rate_m_s"]), 0.0, 0.0, float(p["clock_drift_s_s"]))
+    iono_rate = iono_rate_ref * (float(p["iono_ref_freq_hz"]) / f) ** 2
+    rate = range_rate + C * (drift - clock_rate) + tropo_rate - iono_rate
     doppler = -rate / lam + (rng.normal(0.0, params.doppler_noise_hz) if params.noise else 0.0)
     lock_start.setdefault(key, t_true)
     return RawxMeasurement(gnss_id=gnss, sv_id=sv, sig_id=sig, freq_id=(k + 7) if gnss == 6 else 0, pr_m=pr,
