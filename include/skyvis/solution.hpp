@@ -63,6 +63,12 @@ struct Solution {
   /// No fix, but the satellites' az/el come from a single-clock position of four or more
   /// satellites without mask or RAIM (geometry for the classifier and skymask only).
   bool approximate_position = false;
+  /// No position of this epoch's own: the az/el come from the last fix or approximate position
+  /// (PositionConfig::max_geometry_age_s).
+  bool held_position = false;
+  /// The position the satellites' az/el were computed from (the fix, the approximate or the
+  /// held position); valid when `fix`, `approximate_position` or `held_position`.
+  double geometry_ecef_m[3] = {0, 0, 0};
 };
 
 }  // namespace skyvis

@@ -104,6 +104,7 @@ def solution_fields(epoch: EpochResult) -> dict:
         "nlos_excluded": int(s["nlos_excluded"]),
         "nlos_kept": bool(s["nlos_kept"]),
         "approx_position": bool(s["approximate_position"]),
+        "held_position": bool(s["held_position"]),
         "pdop": _num(s["pdop"], 2) if fix else None,
         "hdop": _num(s["hdop"], 2) if fix else None,
         "vdop": _num(s["vdop"], 2) if fix else None,

@@ -48,10 +48,11 @@ void SkymaskStage::process(EpochResult& epoch) {
     ++out.epoch_points;
   }
   if (source_ != nullptr) {
-    const bool have_position = epoch.solution.fix || epoch.solution.approximate_position;
+    const Solution& sol = epoch.solution;
+    const bool have_position = sol.fix || sol.approximate_position || sol.held_position;
     const std::size_t before = acc_.size();
     const std::uint32_t dropped = acc_.dropped_full();
-    source_->add_points(epoch.week, epoch.tow_s, have_position ? epoch.solution.ecef_m : nullptr, acc_);
+    source_->add_points(epoch.week, epoch.tow_s, have_position ? sol.geometry_ecef_m : nullptr, acc_);
     // New points stored (thinned ones refresh old points and do not count).
     out.side_points = static_cast<std::uint16_t>(acc_.size() + (acc_.dropped_full() - dropped) - before);
   }

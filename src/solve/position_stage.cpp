@@ -358,8 +358,23 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     sol.approximate_position = true;
   }
 
-  // Az/el at the solution, else at the last known (or approximate) position.
+  // Az/el at the solution, else at the last known (or approximate) position, else at the held
+  // one. A fix or approximate position becomes the held position.
   const double* rx = sol.fix ? sol.ecef_m : (known ? x : nullptr);
+  if (rx != nullptr && norm3(rx) > 6.0e6 && norm3(rx) < 7.0e6) {  // near the Earth's surface only
+    have_geometry_ = true;
+    for (int k = 0; k < 3; ++k) geometry_ecef_m_[k] = rx[k];
+    geometry_week_ = epoch.week;
+    geometry_tow_s_ = epoch.tow_s;
+  } else if (have_geometry_ && epoch.week != 0 &&
+             std::fabs(nav::seconds_between(epoch.week, epoch.tow_s, geometry_week_, geometry_tow_s_)) <=
+                 config_.max_geometry_age_s) {
+    rx = geometry_ecef_m_;
+    sol.held_position = true;
+  }
+  if (rx != nullptr) {
+    for (int k = 0; k < 3; ++k) sol.geometry_ecef_m[k] = rx[k];
+  }
   write_measurements(epoch, rx);
   if (rx != nullptr) {
     double clock_bias_s = 0;

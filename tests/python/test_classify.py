@@ -94,23 +94,57 @@ def test_engine_svm_scores_equal_the_python_model():
     assert n > 1500
 
 
-@pytest.fixture(scope="module")
-def held_out_sim(tmp_path_factory):
-    """Two of the ten Shibuya evaluation points (not training sites), 2 minutes at the
-    evaluation time window (the training scenarios run at other times of day)."""
+def simulate_shibuya10(out: Path, names, duration_s: int) -> dict:
+    """Some of the ten Shibuya evaluation points (not training sites) at the evaluation time
+    window (the training scenarios run at other times of day)."""
     if not HK_NAV[0].exists():
         pytest.skip("../shared/data absent")
     text = (ROOT / "scenarios" / "shibuya10.toml").read_text()
     head, *points = text.split("[[points]]")
-    keep = [p for p in points if 'name = "S13"' in p or 'name = "O10"' in p]
-    head = head.replace("duration_s = 900", "duration_s = 120")
+    keep = [p for p in points if any(f'name = "{n}"' in p for n in names)]
+    head = head.replace("duration_s = 900", f"duration_s = {duration_s}")
     head = head.replace('"../../shared/data/', f'"{SHARED}/')  # the file moves to tmp
-    out = tmp_path_factory.mktemp("classify_sim")
     path = out / "held_out.toml"
     path.write_text(head + "".join("[[points]]" + p for p in keep))
     sc = scenario_mod.load(path)
     results = simulator.run(sc, out)
     return {r["receiver"]: Path(r["ubx"]) for r in results}
+
+
+@pytest.fixture(scope="module")
+def held_out_sim(tmp_path_factory):
+    """S13 and O10, 2 minutes."""
+    return simulate_shibuya10(tmp_path_factory.mktemp("classify_sim"), ("S13", "O10"), 120)
+
+
+@needs_city
+def test_epochs_without_a_position_hold_the_last_one_for_az_el(tmp_path):
+    """A01, the deepest alley: most epochs have < 4 satellites, so no fix and no approximate
+    position. They take az/el from the last approximate position, and those agree with the
+    simulator's truth, computed from the true point."""
+    ubx = simulate_shibuya10(tmp_path, ("A01",), 900)["A01"]
+    truth = {round(t["tow"], 3): {(s["gnss"], s["sv"]): s["el"] for s in t["sats"]}
+             for t in simulator.iter_truth(ubx.with_suffix(".truth.jsonl"))}
+    kinds = {"fix": 0, "approximate": 0, "held": 0, "none": 0}
+    worst = {k: 0.0 for k in kinds}
+    for e in skyvis.replay(ubx, nav=HK_NAV):
+        s = e.solution
+        kind = ("fix" if s["fix"] else "approximate" if s["approximate_position"] else
+                "held" if s["held_position"] else "none")
+        kinds[kind] += 1
+        tracked = e.sats[e.sats["tracked"] == 1]
+        if kind == "none":
+            assert np.all(np.isnan(tracked["elevation_deg"]))
+            continue
+        true_el = truth[round(e.tow, 3)]
+        for row in tracked:
+            d = abs(float(row["elevation_deg"]) - true_el[(int(row["gnss_id"]), int(row["sv_id"]))])
+            worst[kind] = max(worst[kind], d)
+    print(f"A01, 900 epochs: {kinds}; worst |Δ elevation| against the truth [°]: {worst}")
+    assert kinds["held"] > 100 and kinds["approximate"] > 100
+    # Four satellites with NLOS delays can put the approximate position tens of km off (0.4°);
+    # still a usable elevation for the classifier and the skymask.
+    assert worst["held"] < 0.5 and worst["approximate"] < 0.5
 
 
 @needs_city

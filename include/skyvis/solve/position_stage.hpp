@@ -42,6 +42,11 @@ struct PositionConfig {
   bool troposphere = true;              ///< Saastamoinen, standard atmosphere
   /// A previous fix older than this is not used as the starting point [s].
   double max_prior_age_s = 30.0;
+  /// An epoch without a position of its own takes its satellites' az/el from the last fix or
+  /// approximate position up to this age [s]. Seen from a position d metres off, a satellite
+  /// moves by < d / 6371 km (the local vertical tilts; the range is ≥ 19,000 km): a vehicle at
+  /// 30 m/s for 600 s is < 0.2° off, a static receiver not at all.
+  double max_geometry_age_s = 600.0;
   /// Non-tracked satellites are listed from this elevation up [deg].
   double sky_min_elevation_deg = 0.0;
 };
@@ -80,8 +85,9 @@ class PositionStage {
   void process(const nav::EphemerisStore& ephemerides, EpochResult& epoch,
                const bool* include = nullptr, const float* correction_m = nullptr);
 
-  /// Forgets the previous fix (e.g. after a receiver clock reset or a jump in the stream).
-  void reset() { have_prior_ = false; }
+  /// Forgets the previous fix and held position (e.g. after a receiver clock reset or a jump
+  /// in the stream).
+  void reset() { have_prior_ = have_geometry_ = false; }
 
  private:
   /// A tracked signal offered to the solver and the state of its satellite.
@@ -101,7 +107,8 @@ class PositionStage {
   void write_measurements(EpochResult& epoch, const double* rx_ecef) const;
   double seconds_between_epochs(const EpochResult& epoch) const;
   /// Single-clock, unmasked position from the candidates when the fix failed: the inter-system
-  /// biases (metres) and a NLOS error (tens of metres) move satellites by < 0.01° seen from it.
+  /// biases (metres) and a NLOS error (tens of metres) move satellites by < 0.01° seen from it;
+  /// four satellites in poor geometry can put it tens of km off (0.4° at Shibuya A01).
   bool approximate_position(const nav::EphemerisStore& eph, const EpochResult& epoch, double out_ecef[3]);
   void list_sky(const nav::EphemerisStore& eph, EpochResult& epoch, const double rx_ecef[3],
                 double clock_bias_s);
@@ -118,6 +125,11 @@ class PositionStage {
   double prior_ecef_m_[3] = {0, 0, 0};
   std::int32_t prior_week_ = 0;
   double prior_tow_s_ = 0;
+  /// Last fix or approximate position, for the az/el of epochs without one.
+  bool have_geometry_ = false;
+  double geometry_ecef_m_[3] = {0, 0, 0};
+  std::int32_t geometry_week_ = 0;
+  double geometry_tow_s_ = 0;
 };
 
 }  // namespace skyvis::solve
