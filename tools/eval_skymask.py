@@ -23,6 +23,7 @@ import json
 import sys
 import tempfile
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -53,8 +54,11 @@ class Location:
         self.mask = np.array(self.epochs[0]["skymask"], float)
 
 
-def score(loc: Location, point_sets, sm) -> dict:
-    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}."""
+def score(loc: Location, point_sets, sm) -> Optional[dict]:
+    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}; None when no
+    epoch had a labelled satellite (the engine labels nothing before its first position)."""
+    if not point_sets:
+        return None
     out = {}
     for m in METHODS:
         vis, dels = [], []
@@ -75,8 +79,13 @@ def print_table(title: str, locs, results, sm) -> dict:
     print("|---|---:|" + "---:|---:|---:|" * len(METHODS))
     errs = {m: [] for m in METHODS}
     dels = {m: [] for m in METHODS}
+    missing = []
     for loc, res in zip(locs, results):
         tv = sm.sky_visibility(loc.mask)
+        if res is None:
+            missing.append(loc.name)
+            print(f"| {loc.name} | {tv * 100:.1f} | " + " | ".join("— | — | —" for _ in METHODS) + " |")
+            continue
         cells = []
         for m in METHODS:
             vis, d = res[m]
@@ -90,6 +99,9 @@ def print_table(title: str, locs, results, sm) -> dict:
                                         for m in METHODS) + " |")
     print("| **worst location** | | " + " | ".join(f"| {np.max(errs[m]):.1f} | {np.max(dels[m]):.1f}"
                                                   for m in METHODS) + " |")
+    if missing:
+        print(f"\nNo estimate at {', '.join(missing)} (no labelled satellite in any evaluated epoch); "
+              "the means are over the other locations.")
     return {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
 
 
