@@ -90,7 +90,15 @@ double tow_difference_s(double a, double b) {
 Engine::Engine(const EngineConfig& config) : config_(config), position_(config.position) {
   classify_.configure(config.classify);
   // Invalid accumulator parameters keep the defaults; bindings and tools validate first.
-  (void)skymask_.configure(config.skymask);
+  (void)set_skymask_config(config.skymask);
+}
+
+Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {
+  skymask::SkymaskConfig c = config;
+  if (std::isnan(c.label_margin)) {  // by classifier: the C/N0 rule's scores are dB from the threshold
+    c.label_margin = config_.classify.method == classify::Method::Cn0 ? skymask::kCn0LabelMarginDb : 0.0f;
+  }
+  return skymask_.configure(c);
 }
 
 void Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {

@@ -40,9 +40,12 @@ def truth_points(epoch: dict):
     return az, el, los
 
 
-def engine_points(epoch):
+def engine_points(epoch, label_margin: float):
+    """What the engine's skymask stage takes: labelled satellites with an elevation, without
+    those labelled within the classifier's margin (|score| < margin; no score: kept)."""
     s = epoch.sats
     keep = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & (s["elevation_deg"] >= 0)
+    keep &= ~(np.abs(s["nlos_score"]) < label_margin)
     return s["azimuth_deg"][keep].astype(float), s["elevation_deg"][keep].astype(float), s["label"][keep] == 0
 
 
@@ -125,8 +128,9 @@ def classified_point_sets(loc: Location, classifier: str, nav, every: int):
     epochs = list(replay(loc.ubx, engine=engine, nav=nav))
     sets, right, total = [], 0, 0
     truth_by_tow = {round(e["tow"], 1): e for e in loc.epochs}
+    margin = engine.options["skymask_label_margin"]
     for e in epochs[::every]:
-        az, el, los = engine_points(e)
+        az, el, los = engine_points(e, margin)
         if len(az):
             sets.append((az, el, los))
         t = truth_by_tow.get(round(e.tow, 1))
@@ -137,7 +141,7 @@ def classified_point_sets(loc: Location, classifier: str, nav, every: int):
                 if key in state:
                     total += 1
                     right += state[key] == (row["label"] == 0)
-    return sets, (right / total if total else float("nan"))
+    return sets, (right / total if total else float("nan")), margin
 
 
 def sensitivity(locs, sm, runs: int, seed: int = 1) -> None:
@@ -215,12 +219,12 @@ def evaluate(truth_files, args, nav) -> None:
         for classifier in ("cn0", "svm"):
             results, accs = [], []
             for loc in locs:
-                sets, acc = classified_point_sets(loc, classifier, nav, every)
+                sets, acc, margin = classified_point_sets(loc, classifier, nav, every)
                 accs.append(acc)
                 results.append(score(loc, sets, sm))
             summary[f"GNSS, single epoch, {classifier} classification"] = print_table(
-                f"4. GNSS only, single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7); "
-                "classification accuracy of the sky table per location: "
+                f"4. GNSS only, single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7), "
+                f"label margin {margin:g}; classification accuracy of the sky table per location: "
                 + ", ".join(f"{l.name} {a * 100:.1f} %" for l, a in zip(locs, accs)), locs, results, sm)
 
     print("\n### Summary: mean over locations, |sky-visibility error| pp / |Δelevation| °\n")

@@ -77,7 +77,8 @@ class Engine : private ubx::FrameHandler {
   void set_classify_config(const classify::ClassifyConfig& config) { classify_.configure(config); }
   const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
   /// Changes the skymask settings between epochs (InvalidArgument: nothing changed).
-  [[nodiscard]] Status set_skymask_config(const skymask::SkymaskConfig& config) { return skymask_.configure(config); }
+  /// A NaN label margin becomes the classifier's (SkymaskConfig::label_margin).
+  [[nodiscard]] Status set_skymask_config(const skymask::SkymaskConfig& config);
   const skymask::SkymaskConfig& skymask_config() const { return skymask_.config(); }
   /// Scratch for skymask::Method::Svm (caller-owned, see SkymaskStage::set_svm_estimator).
   void set_skymask_svm_estimator(skymask::SvmEstimator* estimator) { skymask_.set_svm_estimator(estimator); }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <string>
 #include <tuple>
 #include <memory>
@@ -208,6 +209,7 @@ py::dict epoch_dict(const EpochResult& e) {
   info["points"] = sk.points;
   info["epoch_points"] = sk.epoch_points;
   info["side_points"] = sk.side_points;
+  info["uncertain_labels"] = sk.uncertain_labels;
   d["skymask_info"] = info;
   d["sky_view"] = e.sky_view != nullptr ? py::object(to_array(e.sky_view->svs.data(), e.sky_view->svs.size()))
                                         : py::object(py::none());
@@ -312,16 +314,25 @@ void bind_engine(py::module_& m) {
            py::arg("cn0_thresholds") = std::vector<std::tuple<int, int, float>>{})
       .def(
           "set_skymask",
-          [](Engine& self, int method, const py::dict& spline, const py::dict& svm, const py::dict& accumulate) {
+          [](Engine& self, int method, const py::dict& spline, const py::dict& svm, const py::dict& accumulate,
+             float label_margin) {
             skymask::SkymaskConfig c;
             c.method = static_cast<skymask::Method>(method);
             c.spline = spline_params(spline);
             c.svm = svm_params(svm);
             c.accumulate = accumulator_params(accumulate);
-            if (self.set_skymask_config(c) != Status::Ok) throw py::value_error("invalid skymask accumulator parameters");
+            c.label_margin = label_margin;
+            if (self.set_skymask_config(c) != Status::Ok) {
+              throw py::value_error("invalid skymask accumulator parameters or label margin");
+            }
           },
           py::arg("method"), py::arg("spline"), py::arg("svm"), py::arg("accumulate"),
-          "Skymask stage settings (method 0 off, 1 spline, 2 svm; parameter dicts as skyvis.skymask's defaults).")
+          py::arg("label_margin") = std::numeric_limits<float>::quiet_NaN(),
+          "Skymask stage settings (method 0 off, 1 spline, 2 svm; parameter dicts as skyvis.skymask's defaults; "
+          "label_margin NaN: the classifier's).")
+      .def_property_readonly(
+          "skymask_label_margin", [](const Engine& self) { return self.skymask_config().label_margin; },
+          "The skymask stage's label margin in effect (the classifier's score units).")
       .def(
           "set_skymask_svm_scratch", [](Engine& self, skymask::SvmEstimator* est) { self.set_skymask_svm_estimator(est); },
           py::arg("scratch").none(true), py::keep_alive<1, 2>(),

@@ -128,6 +128,7 @@ class Engine:
         skymask_params: Optional[dict] = None,
         skymask_window_s: float = 0.0,
         skymask_accumulate: Optional[dict] = None,
+        skymask_label_margin: Optional[float] = None,
     ) -> None:
         """Positioning options (the C++ PositionConfig): ``mode`` "ls" (equal weights), "wls" or
         "wls-ne" (WLS without the satellites classified NLOS; the fix keeps them when too few
@@ -144,7 +145,10 @@ class Engine:
         ``skymask`` "spline" (paper 000), "svm" (paper 001) or "off"; ``skymask_params`` the
         chosen estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` /
         ``SVM_DEFAULTS``); ``skymask_window_s`` > 0 accumulates the satellites of that many
-        seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`)."""
+        seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`).
+        Satellites whose classifier score lies within ``skymask_label_margin`` of the decision
+        are left out of the skymask (their label is a guess); None: the classifier's — 5 dB for
+        the C/N0 rule (paper 000 Table 4: NLOS 5–10 dB below LOS), 0 for the SVM."""
         if classifier not in CLASSIFIERS:
             raise ValueError(f"classifier must be one of {', '.join(CLASSIFIERS)}, not {classifier!r}")
         if mode == "wls-ne" and classifier == "none":
@@ -177,10 +181,10 @@ class Engine:
         self.options.update(classifier=classifier, cn0_threshold=cn0_threshold)
         if classifier == "svm":
             self.set_svm_model(DEFAULT_SVM_MODEL if svm_model is None else svm_model)
-        self.set_skymask(skymask, skymask_params, skymask_window_s, skymask_accumulate)
+        self.set_skymask(skymask, skymask_params, skymask_window_s, skymask_accumulate, skymask_label_margin)
 
     def set_skymask(self, method: str = "spline", params: Optional[dict] = None, window_s: float = 0.0,
-                    accumulate: Optional[dict] = None) -> None:
+                    accumulate: Optional[dict] = None, label_margin: Optional[float] = None) -> None:
         """Skymask stage settings (see the constructor); ValueError for unknown methods or
         parameters. Changing the window clears the accumulated points."""
         from skyvis import skymask as sm
@@ -192,11 +196,15 @@ class Engine:
         spline = sm._params(sm.SPLINE_DEFAULTS, (params or {}) if method == "spline" else {}, "spline")
         svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
-        self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc)
+        if label_margin is not None and not (np.isfinite(label_margin) and label_margin >= 0.0):
+            raise ValueError(f"skymask label margin must be a number >= 0, not {label_margin}")
+        self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
+                               float("nan") if label_margin is None else float(label_margin))
         if method == "svm" and self._skymask_svm_scratch is None:
             self._skymask_svm_scratch = _core.SkymaskSvmScratch()  # ~60 KB, only when used
             self._core.set_skymask_svm_scratch(self._skymask_svm_scratch)
-        self.options.update(skymask=method, skymask_params=dict(params or {}), skymask_window_s=window_s)
+        self.options.update(skymask=method, skymask_params=dict(params or {}), skymask_window_s=window_s,
+                            skymask_label_margin=self._core.skymask_label_margin)
 
     def set_sky_point_source(self, fn: Optional[Callable]) -> None:
         """Extra sky points per epoch (a side input such as LEO satellites):

@@ -132,6 +132,7 @@ def epoch_record(epoch: EpochResult) -> dict:
         "sky_visibility": _num(epoch.sky_visibility, 4) if epoch.sky_visibility is not None else None,
         "skymask": [round(float(v), 1) for v in epoch.skymask] if epoch.skymask is not None else None,
         "skymask_points": int(epoch.skymask_info["points"]),
+        "skymask_uncertain": int(epoch.skymask_info["uncertain_labels"]),
         "sats": satellite_records(epoch),
         "meas": measurement_records(epoch),
     })

@@ -19,6 +19,7 @@ const char* method_name(Method m) {
 
 Status SkymaskStage::configure(const SkymaskConfig& config) {
   // Accumulator::configure checks before it changes anything.
+  if (config.label_margin < 0.0f) return Status::InvalidArgument;  // NaN passes: no margin
   if (acc_.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
   const bool window_changed = config.accumulate.window_s != config_.accumulate.window_s;
   config_ = config;
@@ -31,7 +32,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   out.valid = false;
   out.method = config_.method;
   out.status = Status::Ok;
-  out.points = out.epoch_points = out.side_points = 0;
+  out.points = out.epoch_points = out.side_points = out.uncertain_labels = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
   if (epoch.clock_reset) acc_.clear();
@@ -43,6 +44,10 @@ void SkymaskStage::process(EpochResult& epoch) {
   for (const SatelliteRow& s : epoch.sats) {
     if (s.label != static_cast<std::int8_t>(Label::Los) && s.label != static_cast<std::int8_t>(Label::Nlos)) continue;
     if (!std::isfinite(s.azimuth_deg) || !std::isfinite(s.elevation_deg) || s.elevation_deg < 0.0f) continue;
+    if (std::isfinite(s.nlos_score) && std::fabs(s.nlos_score) < config_.label_margin) {  // NaN margin: none
+      ++out.uncertain_labels;
+      continue;
+    }
     SkyPoint p{s.azimuth_deg, s.elevation_deg, s.label == static_cast<std::int8_t>(Label::Los)};
     if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p) != Status::Ok) continue;
     ++out.epoch_points;

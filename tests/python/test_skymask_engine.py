@@ -23,10 +23,13 @@ def epochs(**kw):
     return eng, eng.feed(data) + eng.flush()
 
 
-def labelled_points(epoch):
+def labelled_points(epoch, margin=5.0):
+    """The satellites with a label and an elevation, but not those the C/N0 rule labelled
+    within `margin` dB of its threshold (score = threshold − C/N0; not tracked: no score)."""
     s = epoch.sats
     keep = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & (s["elevation_deg"] >= 0)
-    return s["azimuth_deg"][keep], s["elevation_deg"][keep], s["label"][keep] == 0
+    sure = ~(np.abs(s["nlos_score"]) < margin)  # NaN scores compare False: kept
+    return s["azimuth_deg"][keep & sure], s["elevation_deg"][keep & sure], s["label"][keep & sure] == 0
 
 
 def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
@@ -36,6 +39,7 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
     for e in with_mask:
         az, el, los = labelled_points(e)
         assert e.skymask_info["epoch_points"] == len(az) and e.skymask_info["method"] == "spline"
+        assert e.skymask_info["uncertain_labels"] == len(labelled_points(e, 0.0)[0]) - len(az)
         np.testing.assert_allclose(e.skymask, sm.estimate(az, el, los, method="spline"), atol=1e-3)
         assert e.sky_visibility == pytest.approx(sm.sky_visibility(e.skymask), abs=1e-6)
     # Epochs without a labelled satellite (ephemerides not yet decoded) have none.
@@ -55,6 +59,25 @@ def test_engine_accumulation_equals_the_python_accumulator():
         if e.skymask is not None:
             assert e.skymask_info["points"] == len(acc)
             np.testing.assert_allclose(e.skymask, acc.estimate(method="spline"), atol=1e-3)
+
+
+def test_label_margin_by_classifier_and_explicit():
+    """C/N0 rule: satellites within 5 dB of the threshold are left out (and counted); the SVM's
+    labels all count; an explicit margin replaces the classifier's; a negative one is refused."""
+    cn0, eps = epochs()
+    assert cn0.options["skymask_label_margin"] == 5.0
+    assert sum(e.skymask_info["uncertain_labels"] for e in eps) > 100  # the log has many 30–40 dB-Hz signals
+    svm, eps = epochs(classifier="svm")
+    assert svm.options["skymask_label_margin"] == 0.0
+    assert all(e.skymask_info["uncertain_labels"] == 0 for e in eps)
+    none, eps = epochs(skymask_label_margin=0.0)
+    for e in eps:
+        assert e.skymask_info["uncertain_labels"] == 0
+        if e.skymask is not None:
+            az, el, los = labelled_points(e, 0.0)
+            np.testing.assert_allclose(e.skymask, sm.estimate(az, el, los, method="spline"), atol=1e-3)
+    with pytest.raises(ValueError, match="label margin"):
+        Engine(skymask_label_margin=-1.0)
 
 
 def test_svm_and_off_and_parameters():
@@ -106,8 +129,10 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
     rec = [json.loads(line) for line in r.stdout.splitlines()][-1]
     assert len(rec["skymask"]) == 360 and 0 <= rec["sky_visibility"] <= 1 and rec["skymask_points"] > 0
     assert rec["sky_visibility"] == pytest.approx(sm.sky_visibility(rec["skymask"]), abs=2e-4)
+    assert rec["skymask_uncertain"] >= 0
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
-                ["--truth", tmp_path / "missing.jsonl"]):
+                ["--truth", tmp_path / "missing.jsonl"], ["--skymask-label-margin", "-2"],
+                ["--skymask-label-margin", "nan"]):
         r = run_cli(BUNDLED_LOG, *bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
 

@@ -22,6 +22,9 @@ struct SkymaskOutput {
   std::uint16_t points = 0;      ///< points the estimate used (accumulated window incl. side input)
   std::uint16_t epoch_points = 0;  ///< of these, this epoch's satellites
   std::uint16_t side_points = 0;   ///< … and this epoch's side-input points
+  /// This epoch's tracked satellites left out because their label lies within the label margin
+  /// (SkymaskConfig::label_margin).
+  std::uint16_t uncertain_labels = 0;
 };
 
 }  // namespace skyvis::skymask

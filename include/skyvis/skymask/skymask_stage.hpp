@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "skyvis/config.hpp"
 #include "skyvis/skymask/accumulator.hpp"
@@ -27,7 +28,19 @@ struct SkymaskConfig {
   SvmSkymaskParams svm;
   /// window_s = 0: every epoch on its own points (the papers); > 0 accumulates.
   AccumulatorParams accumulate{0.0f, 1.0f, 30.0f, 3};
+  /// A tracked satellite whose classifier score lies within this margin of the decision
+  /// (|score| < margin) has a guessed label and is left out; satellites without a score (not
+  /// tracked) always count. NaN here: none left out; the Engine replaces NaN by its
+  /// classifier's margin (kCn0LabelMarginDb for the C/N0 rule, 0 for the SVM).
+  float label_margin = std::numeric_limits<float>::quiet_NaN();
 };
+
+/// Label margin of the C/N0 rule [dB]: paper 000 Table 4 puts NLOS C/N0 5–10 dB below LOS at
+/// equal elevation, so within 5 dB of the threshold the C/N0 cannot tell them apart. On the
+/// training sites leaving those satellites out takes the C/N0-labelled skymask from 10.7 to
+/// 8.1 pp (spline) and 9.3 to 7.3 pp (SVM). The SVM's labels are kept as they are (margin 0):
+/// at its margin of 1 the training-site errors grow.
+constexpr float kCn0LabelMarginDb = 5.0f;
 
 /// Extra sky points per epoch, pulled by the stage (a side input with its own clock: it is asked
 /// for the epoch's time). rx_ecef_m is the engine's position this epoch (fix or approximate),

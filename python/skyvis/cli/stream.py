@@ -95,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skymask-window", type=float, default=0.0, metavar="S",
                    help="accumulate the satellites of the last S seconds for the skymask (default 0: each "
                         "epoch on its own; a fix that moves resets the window)")
+    p.add_argument("--skymask-label-margin", type=float, metavar="SCORE",
+                   help="leave satellites whose classifier score is within SCORE of the decision out of the "
+                        "skymask (default: 5 dB for --classifier cn0, 0 for svm)")
     p.add_argument("--skymask-param", action="append", default=[], metavar="KEY=VALUE",
                    help="estimator parameter, e.g. p=1e-6 or sigma_deg=10 (repeatable; names in skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
@@ -247,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
                         cn0_threshold=args.cn0_threshold,
                         cn0_thresholds=_signal_thresholds(args.cn0_threshold_signal), svm_model=args.svm_model,
                         skymask=args.skymask, skymask_params=_skymask_params(args.skymask_param),
-                        skymask_window_s=args.skymask_window)
+                        skymask_window_s=args.skymask_window, skymask_label_margin=args.skymask_label_margin)
     except ValueError as exc:
         raise SkyvisError(str(exc)) from None
     if args.plot:  # fail before a long replay, not after it
