@@ -288,6 +288,7 @@ void Engine::emit_pending() {
   stats_.dropped_sky_satellites += result_.dropped_sky_satellites;
   stats_.dropped_solve_satellites += result_.solution.dropped_satellites;
   stats_.dropped_skymask_points = skymask_.accumulator().dropped_full();
+  stats_.thinned_skymask_points = skymask_.accumulator().thinned_full();
   if (result_.solution.fix) ++stats_.epochs_with_fix;
   ++stats_.epochs;
   if (sink_ != nullptr) sink_->on_epoch(result_);

@@ -11,6 +11,8 @@ Configurations (each with spline, svm and the naive baseline):
      not-tracked satellites are NLOS, paper 000 Table 1);
   2. GNSS + LEO (the 2024 TLE set shifted to the scenario, --tle-time), single epoch, perfect;
   3. GNSS only, accumulated over the whole 15-minute scenario (skyvis.skymask.Accumulator), perfect;
+     and GNSS + LEO accumulated (LEO points every --leo-every seconds, the store thinned to the
+     boundary's bounds when full);
   4. GNSS only, single epoch, C/N0 and SVM classification: the simulated UBX log replayed by the
      engine, points = its labelled satellite table (what the engine's skymask stage takes);
   5. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
@@ -30,6 +32,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("spline", "svm", "naive")
 DEFAULT_TLES = ("starlink.txt", "oneweb.txt", "globalstar.txt", "orbcomm.txt", "iridium-next.txt")
+
+
+def sm_defaults() -> dict:
+    from skyvis.skymask import ACCUMULATOR_DEFAULTS
+
+    return ACCUMULATOR_DEFAULTS
 
 
 def truth_points(epoch: dict):
@@ -215,6 +223,25 @@ def evaluate(truth_files, args, nav) -> None:
         f"3. GNSS only, accumulated over {args.window:.0f} s (one estimate at the end of the scenario), perfect "
         "classification", locs, results, sm)
 
+    if args.tle:
+        results, thinned = [], []
+        for loc in locs:
+            acc = sm.Accumulator(window_s=args.window, boundary_bin_deg=args.boundary_bin)
+            t0 = loc.epochs[0]["week"] * 604800.0 + loc.epochs[0]["tow"]
+            for e in loc.epochs:
+                t = e["week"] * 604800.0 + e["tow"]
+                az, el, los = truth_points(e)
+                if round(t - t0) % args.leo_every == 0:
+                    la, le, ll = leo_points(loc, e, leo, leo_s, args.tle_max)
+                    az, el, los = np.r_[az, la], np.r_[el, le], np.r_[los, ll]
+                acc.add(t, az, el, los)
+            thinned.append(acc.thinned_full + acc.dropped_full)
+            results.append(score(loc, [acc.points()], sm))
+        summary[f"GNSS + LEO, accumulated {args.window:.0f} s, perfect"] = print_table(
+            f"3b. GNSS + LEO accumulated over {args.window:.0f} s (LEO every {args.leo_every} s, "
+            f"{args.boundary_bin:g}° boundary bins; {np.mean(thinned):.0f} points thinned per location), perfect "
+            "classification", locs, results, sm)
+
     if not args.no_replay:
         for classifier in ("cn0", "svm"):
             results, accs = [], []
@@ -249,6 +276,9 @@ def main() -> int:
                          "none: skip the LEO table")
     ap.add_argument("--tle-time", default="2024-07-16T12:00:00Z", help="UTC of the LEO sky at each scenario start")
     ap.add_argument("--tle-max", type=int, default=200, help="LEO points per epoch (as skyvis-stream --tle-max)")
+    ap.add_argument("--leo-every", type=int, default=10, help="LEO points every N seconds when accumulating")
+    ap.add_argument("--boundary-bin", type=float, default=sm_defaults()["boundary_bin_deg"],
+                    help="accumulator boundary bin [deg] when full (0: drop the oldest)")
     ap.add_argument("--runs", type=int, default=100, help="flip runs per accuracy level for Fig. 15 (0: skip)")
     ap.add_argument("--no-replay", action="store_true", help="skip the C/N0 and SVM classification tables")
     args = ap.parse_args()

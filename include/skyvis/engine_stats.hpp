@@ -31,6 +31,8 @@ struct EngineStats {
   std::uint64_t dropped_sky_satellites = 0;  ///< satellite-table rows over kMaxSkySatellites
   std::uint64_t dropped_solve_satellites = 0;  ///< satellites over kMaxSolveSatellites
   std::uint64_t dropped_skymask_points = 0;  ///< oldest skymask points dropped at kMaxSkymaskPoints
+  /// Skymask points not kept at capacity because stored ones bound the skymask better.
+  std::uint64_t thinned_skymask_points = 0;
   std::uint64_t epochs_with_fix = 0;       ///< epochs the positioning stage solved
 
   /// Frames counted for (class, id); 0 when never seen.

@@ -92,6 +92,7 @@ py::dict stats_dict(const EngineStats& s) {
   d["dropped_sky_satellites"] = s.dropped_sky_satellites;
   d["dropped_solve_satellites"] = s.dropped_solve_satellites;
   d["dropped_skymask_points"] = s.dropped_skymask_points;
+  d["thinned_skymask_points"] = s.thinned_skymask_points;
   d["epochs_with_fix"] = s.epochs_with_fix;
   py::list messages;
   for (const MessageCount& m : s.messages) {

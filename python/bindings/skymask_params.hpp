@@ -58,6 +58,7 @@ inline skymask::AccumulatorParams accumulator_params(const py::dict& d) {
   p.min_separation_deg = d["min_separation_deg"].cast<float>();
   p.motion_reset_m = d["motion_reset_m"].cast<float>();
   p.motion_confirm = d["motion_confirm"].cast<int>();
+  p.boundary_bin_deg = d["boundary_bin_deg"].cast<float>();
   return p;
 }
 

@@ -312,7 +312,8 @@ def format_counters(stats: dict) -> str:
         f"MON-VER extensions {stats['dropped_monver_extensions']}, "
         f"satellite-table rows {stats['dropped_sky_satellites']}, "
         f"satellites over the solver capacity {stats['dropped_solve_satellites']}, "
-        f"skymask points {stats['dropped_skymask_points']}"
+        f"skymask points {stats['dropped_skymask_points']} (and {stats['thinned_skymask_points']} thinned to the "
+        "boundary's bounds)"
     )
     lines.append(f"epochs: {stats['epochs']}, with a skyvis fix: {stats['epochs_with_fix']}")
     nav = stats.get("nav", {})

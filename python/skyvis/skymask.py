@@ -97,7 +97,8 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
 
 
 #: Temporal accumulation (skymask/accumulator.hpp).
-ACCUMULATOR_DEFAULTS = dict(window_s=900.0, min_separation_deg=1.0, motion_reset_m=30.0, motion_confirm=3)
+ACCUMULATOR_DEFAULTS = dict(window_s=900.0, min_separation_deg=1.0, motion_reset_m=30.0, motion_confirm=3,
+                            boundary_bin_deg=3.0)
 
 
 class Accumulator:
@@ -112,14 +113,20 @@ class Accumulator:
     A point within ``min_separation_deg`` of a stored one with the same label refreshes it; with
     the other label it replaces it. When ``motion_confirm`` consecutive positions lie farther
     than ``motion_reset_m`` from the window's anchor, the window is cleared. Runs in the C++ core
-    (capacity :data:`skyvis._core.MAX_SKYMASK_POINTS`; the oldest point goes first, counted in
-    :attr:`dropped_full`)."""
+    (capacity :data:`skyvis._core.MAX_SKYMASK_POINTS`). When full (LEO points fill it within two
+    epochs), each ``boundary_bin_deg`` azimuth bin keeps its lowest LOS and highest NLOS point —
+    what bounds the skymask; points that bound nothing make room and new ones that would not
+    bound their bin are not kept (:attr:`thinned_full`); only when every point is a bound does
+    the oldest go (:attr:`dropped_full`). ``boundary_bin_deg=0``: the oldest always goes."""
 
     def __init__(self, **params: Any) -> None:
         p = _params(ACCUMULATOR_DEFAULTS, params, "accumulator")
-        for key in ("window_s", "min_separation_deg", "motion_reset_m"):
+        for key in ("window_s", "min_separation_deg", "motion_reset_m", "boundary_bin_deg"):
             if not (np.isfinite(p[key]) and p[key] >= 0):
                 raise ValueError(f"accumulator {key} must be finite and >= 0, not {p[key]!r}")
+        if 0 < p["boundary_bin_deg"] < 360.0 / _core.BOUNDARY_BINS:
+            raise ValueError(f"accumulator boundary_bin_deg must be 0 or >= {360.0 / _core.BOUNDARY_BINS:g}, "
+                             f"not {p['boundary_bin_deg']!r}")
         if int(p["motion_confirm"]) < 1:
             raise ValueError(f"accumulator motion_confirm must be >= 1, not {p['motion_confirm']!r}")
         self.params = p
@@ -153,6 +160,10 @@ class Accumulator:
     @property
     def dropped_full(self) -> int:
         return int(self._acc.dropped_full)
+
+    @property
+    def thinned_full(self) -> int:
+        return int(self._acc.thinned_full)
 
     @property
     def motion_resets(self) -> int:

@@ -18,14 +18,22 @@ bool finite_nonneg(float v) { return std::isfinite(v) && v >= 0.0f; }
 
 Status Accumulator::configure(const AccumulatorParams& params) {
   if (!finite_nonneg(params.window_s) || !finite_nonneg(params.min_separation_deg) ||
-      !finite_nonneg(params.motion_reset_m) || params.motion_confirm < 1)
+      !finite_nonneg(params.motion_reset_m) || params.motion_confirm < 1 ||
+      !finite_nonneg(params.boundary_bin_deg) ||
+      (params.boundary_bin_deg > 0.0f && params.boundary_bin_deg * kBoundaryBins < 360.0f))
     return Status::InvalidArgument;
   params_ = params;
+  bins_ = params.boundary_bin_deg > 0.0f
+              ? static_cast<std::size_t>(std::ceil(360.0f / params.boundary_bin_deg - 1e-4f))
+              : 0;
+  if (bins_ > kBoundaryBins) bins_ = kBoundaryBins;
+  bounds_dirty_ = true;
   return Status::Ok;
 }
 
 void Accumulator::clear() {
   n_ = 0;
+  bounds_dirty_ = true;
   have_time_ = false;
   have_anchor_ = false;
   away_count_ = 0;
@@ -33,9 +41,99 @@ void Accumulator::clear() {
 
 void Accumulator::erase(std::size_t i) {
   // Order does not matter to the estimators: the last point fills the hole.
+  if (!bounds_dirty_ && bins_ > 0 && is_bound(i)) bounds_dirty_ = true;
   --n_;
   points_[i] = points_[n_];
   age_base_s_[i] = age_base_s_[n_];
+  if (!bounds_dirty_ && bins_ > 0 && i < n_) moved(n_, i);
+}
+
+void Accumulator::remove(std::size_t i) {
+  if (i < before_) {  // keep earlier epochs' points in front: [0, before_)
+    if (!bounds_dirty_ && bins_ > 0 && is_bound(i)) bounds_dirty_ = true;
+    points_[i] = points_[before_ - 1];
+    age_base_s_[i] = age_base_s_[before_ - 1];
+    if (!bounds_dirty_ && bins_ > 0 && i != before_ - 1) moved(before_ - 1, i);
+    erase(--before_);  // its copy now lives at i: not a bound any more
+  } else {
+    erase(i);
+  }
+}
+
+void Accumulator::drop_oldest() {
+  std::size_t oldest = 0;
+  for (std::size_t i = 1; i < n_; ++i)
+    if (age_base_s_[i] < age_base_s_[oldest]) oldest = i;
+  remove(oldest);
+  ++dropped_full_;
+}
+
+std::size_t Accumulator::bin_of(const SkyPoint& p) const {
+  const auto k = static_cast<std::size_t>(p.azimuth_deg / params_.boundary_bin_deg);  // azimuth in [0, 360)
+  return k < bins_ ? k : bins_ - 1;
+}
+
+bool Accumulator::is_bound(std::size_t i) const {
+  const std::size_t k = bin_of(points_[i]);
+  const auto j = static_cast<std::int16_t>(i);
+  return low_los_[k] == j || high_nlos_[k] == j;
+}
+
+void Accumulator::moved(std::size_t from, std::size_t to) {
+  const std::size_t k = bin_of(points_[to]);
+  if (low_los_[k] == static_cast<std::int16_t>(from)) low_los_[k] = static_cast<std::int16_t>(to);
+  if (high_nlos_[k] == static_cast<std::int16_t>(from)) high_nlos_[k] = static_cast<std::int16_t>(to);
+}
+
+void Accumulator::rebuild_bounds() {
+  for (std::size_t k = 0; k < bins_; ++k) low_los_[k] = high_nlos_[k] = -1;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const SkyPoint& p = points_[i];
+    std::int16_t& b = p.los ? low_los_[bin_of(p)] : high_nlos_[bin_of(p)];
+    if (b < 0 || (p.los ? p.elevation_deg < points_[b].elevation_deg : p.elevation_deg > points_[b].elevation_deg))
+      b = static_cast<std::int16_t>(i);
+  }
+  bounds_dirty_ = false;
+}
+
+bool Accumulator::insert_bounded(const SkyPoint& p) {
+  if (bounds_dirty_) rebuild_bounds();
+  const std::size_t k = bin_of(p);
+  std::int16_t* bound = p.los ? &low_los_[k] : &high_nlos_[k];
+  if (*bound >= 0) {
+    const SkyPoint& b = points_[*bound];
+    const bool tighter = p.los ? p.elevation_deg < b.elevation_deg : p.elevation_deg > b.elevation_deg;
+    ++thinned_full_;  // p, or the bound it replaces
+    if (!tighter) return false;
+    points_[*bound] = p;
+    age_base_s_[*bound] = now_s_;
+    ++stored_;
+    return true;
+  }
+  // A bin without this label: the place of a point that bounds nothing, else of the oldest.
+  std::size_t victim = n_;
+  for (std::size_t step = 0; step < n_; ++step) {
+    const std::size_t i = (scan_ + step) % n_;
+    if (!is_bound(i)) {
+      victim = i;
+      break;
+    }
+  }
+  if (victim < n_) {
+    scan_ = victim;
+    remove(victim);
+    ++thinned_full_;
+  } else {
+    drop_oldest();
+    if (bounds_dirty_) rebuild_bounds();
+    bound = p.los ? &low_los_[k] : &high_nlos_[k];
+  }
+  points_[n_] = p;
+  age_base_s_[n_] = now_s_;
+  *bound = static_cast<std::int16_t>(n_);
+  ++n_;
+  ++stored_;
+  return true;
 }
 
 void Accumulator::expire(double t_s) {
@@ -54,6 +152,7 @@ bool Accumulator::begin_epoch(double t_s) {
   if (!have_time_ || t_s < newest_s_) {  // first epoch, or time went back: a new recording
     n_ = 0;
     base_s_ = t_s;
+    bounds_dirty_ = true;
   }
   have_time_ = true;
   newest_s_ = t_s;
@@ -90,26 +189,29 @@ void Accumulator::insert(const SkyPoint& p) {
     }
   }
   if (nearest >= 0) {
-    if (points_[nearest].los != p.los) points_[nearest] = p;  // the newer evidence wins
+    if (points_[nearest].los != p.los) {  // the newer evidence wins
+      points_[nearest] = p;
+      bounds_dirty_ = true;
+    }
     age_base_s_[nearest] = now_s_;
     return;
   }
-  if (n_ == kMaxSkymaskPoints) {  // full: drop the oldest
-    std::size_t oldest = 0;
-    for (std::size_t i = 1; i < n_; ++i)
-      if (age_base_s_[i] < age_base_s_[oldest]) oldest = i;
-    if (oldest < before_) {  // keep earlier epochs' points in front: [0, before_)
-      points_[oldest] = points_[before_ - 1];
-      age_base_s_[oldest] = age_base_s_[before_ - 1];
-      erase(--before_);
-    } else {
-      erase(oldest);
+  if (n_ == kMaxSkymaskPoints) {
+    if (bins_ > 0) {
+      (void)insert_bounded(p);
+      return;
     }
-    ++dropped_full_;
+    drop_oldest();
+  }
+  if (!bounds_dirty_ && bins_ > 0) {  // keep the bounds current for the moment the store is full
+    std::int16_t& b = p.los ? low_los_[bin_of(p)] : high_nlos_[bin_of(p)];
+    if (b < 0 || (p.los ? p.elevation_deg < points_[b].elevation_deg : p.elevation_deg > points_[b].elevation_deg))
+      b = static_cast<std::int16_t>(n_);
   }
   points_[n_] = p;
   age_base_s_[n_] = now_s_;
   ++n_;
+  ++stored_;
 }
 
 Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
@@ -135,6 +237,7 @@ bool Accumulator::update_position(const double position_m[3]) {
   }
   if (++away_count_ < params_.motion_confirm) return false;
   n_ = 0;
+  bounds_dirty_ = true;
   away_count_ = 0;
   for (int k = 0; k < 3; ++k) anchor_m_[k] = position_m[k];
   ++motion_resets_;

@@ -55,11 +55,10 @@ void SkymaskStage::process(EpochResult& epoch) {
   if (source_ != nullptr) {
     const Solution& sol = epoch.solution;
     const bool have_position = sol.fix || sol.approximate_position || sol.held_position;
-    const std::size_t before = acc_.size();
-    const std::uint32_t dropped = acc_.dropped_full();
+    const std::uint32_t stored = acc_.stored();
     source_->add_points(epoch.week, epoch.tow_s, have_position ? sol.geometry_ecef_m : nullptr, acc_);
-    // New points stored (thinned ones refresh old points and do not count).
-    out.side_points = static_cast<std::uint16_t>(acc_.size() + (acc_.dropped_full() - dropped) - before);
+    // New points stored (those that only refresh a stored point or bound nothing do not count).
+    out.side_points = static_cast<std::uint16_t>(acc_.stored() - stored);
   }
   out.points = static_cast<std::uint16_t>(acc_.size());
   if (acc_.size() == 0) return;  // no labelled satellite in the window: no estimate

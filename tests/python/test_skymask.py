@@ -202,17 +202,49 @@ def test_accumulator_motion_reset_needs_consecutive_positions():
 
 
 def test_accumulator_capacity_drops_the_oldest_and_counts():
-    acc = sm.Accumulator(window_s=1e6, min_separation_deg=0.5)
+    acc = sm.Accumulator(window_s=1e6, min_separation_deg=0.5, boundary_bin_deg=0)
     cap = _core.MAX_SKYMASK_POINTS
     for t in range(cap + 10):
         acc.add(t, [float(t % 360)], [10.0 + 60.0 * (t // 360)], [True])
-    assert len(acc) == cap and acc.dropped_full == 10
+    assert len(acc) == cap and acc.dropped_full == 10 and acc.thinned_full == 0
     assert 0.0 not in acc.points()[0]  # the first point went first
+
+
+def test_full_accumulator_keeps_the_bounds_of_every_bin():
+    """LEO-like load: 200 random points an epoch under a random skyline, 60 epochs (12,000 points
+    into a store of 320). With 3° bins (240 bounds) the store must end holding, in every bin,
+    exactly the lowest LOS and the highest NLOS elevation of the whole stream — computed here
+    from the stream itself."""
+    rng = np.random.default_rng(5)
+    mask = 20.0 + 25.0 * np.abs(np.sin(np.radians(np.arange(360) * 3.0))) + rng.uniform(0, 10, 360)
+    acc = sm.Accumulator(window_s=1e6, min_separation_deg=0.0, boundary_bin_deg=3.0)
+    low_los, high_nlos = np.full(120, np.inf), np.full(120, -np.inf)
+    for t in range(60):
+        az = rng.uniform(0, 360, 200)
+        el = np.degrees(np.arcsin(rng.uniform(0, 1, 200)))  # uniform on the hemisphere
+        los = el > mask[np.ceil(az).astype(int) % 360 - 1]
+        acc.add(float(t), az, el, los)
+        # What float32 storage makes of the points, binned as the core does.
+        az32, el32 = az.astype(np.float32), el.astype(np.float32)
+        k = np.minimum((az32 / np.float32(3.0)).astype(int), 119)
+        np.minimum.at(low_los, k[los], el32[los])
+        np.maximum.at(high_nlos, k[~los], el32[~los])
+    assert len(acc) == _core.MAX_SKYMASK_POINTS and acc.thinned_full > 10_000
+    assert acc.dropped_full == 0  # 240 bounds fit: no bound was ever given up
+    a, e, lo = acc.points()
+    k = np.minimum((a / np.float32(3.0)).astype(int), 119)
+    for b in range(120):
+        kept_los, kept_nlos = e[(k == b) & lo], e[(k == b) & ~lo]
+        if np.isfinite(low_los[b]):
+            assert kept_los.min() == np.float32(low_los[b]), b
+        if np.isfinite(high_nlos[b]):
+            assert kept_nlos.max() == np.float32(high_nlos[b]), b
 
 
 @pytest.mark.parametrize("params, message", [
     (dict(window_s=-1), "window_s"), (dict(motion_confirm=0), "motion_confirm"),
     (dict(window=3), "unknown accumulator parameters"), (dict(min_separation_deg=float("nan")), "min_separation"),
+    (dict(boundary_bin_deg=1.0), "boundary_bin_deg"), (dict(boundary_bin_deg=-2.0), "boundary_bin_deg"),
 ])
 def test_accumulator_bad_parameters(params, message):
     with pytest.raises(ValueError, match=message):

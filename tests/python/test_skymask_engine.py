@@ -166,4 +166,5 @@ def test_skymask_capacity_overflow_is_counted_and_reported():
     eng.set_sky_point_source(many)
     eps = eng.feed(BUNDLED_LOG.read_bytes()) + eng.flush()
     assert max(e.skymask_info["points"] for e in eps) == _core.MAX_SKYMASK_POINTS
-    assert eng.stats()["dropped_skymask_points"] > 0
+    st = eng.stats()
+    assert st["dropped_skymask_points"] + st["thinned_skymask_points"] > 0

@@ -6,8 +6,18 @@
 ///
 /// Thinning: a new point within `min_separation_deg` (on the sky: Δel and Δaz·cos el) of a stored
 /// point with the same label only refreshes that point's time; with the other label it replaces
-/// it (the newer evidence wins). Otherwise it is stored; when full, the oldest point is dropped
-/// and counted. Points older than the window are dropped at every add.
+/// it (the newer evidence wins). Otherwise it is stored. Points older than the window are
+/// dropped at every add.
+/// Full (LEO points fill the capacity within two epochs): with `boundary_bin_deg` > 0 the store
+/// keeps what bounds the skymask. In each azimuth bin of that width the lowest LOS and the
+/// highest NLOS point bound the boundary from above and below; a new point that does not beat
+/// its bin's bound of its label is not kept, one that does replaces that bound, and one in a
+/// bin without that label takes the place of a stored point that bounds nothing (counted as
+/// thinned_full). Only when every stored point is a bound does the oldest go (dropped_full).
+/// With boundary_bin_deg = 0 the oldest point always goes. 3° bins: their 240 bounds fit the
+/// capacity; on the training sites 300 s of GNSS + LEO give 1.1 pp / 4.4° (spline) and
+/// 1.3 pp / 3.6° (SVM) against 2.3 pp / 7.3° and 2.4 pp / 6.2° when the oldest goes (2° and 4°
+/// bins: within 0.2°).
 /// Motion: positions (any Cartesian frame, metres) are compared with the window's anchor; when
 /// `motion_confirm` consecutive positions lie farther than `motion_reset_m`, the receiver has
 /// moved — the window is cleared and the anchor moves there. Consecutive positions are required
@@ -28,7 +38,11 @@ struct AccumulatorParams {
   float min_separation_deg = 1.0f;  ///< thinning distance on the sky
   float motion_reset_m = 30.0f;     ///< moved farther than this from the anchor → reset
   int motion_confirm = 3;           ///< … for this many consecutive positions
+  float boundary_bin_deg = 3.0f;    ///< when full, keep each bin's bounds (0: drop the oldest)
 };
+
+/// Finest boundary bin: 360° / kBoundaryBins.
+constexpr std::size_t kBoundaryBins = 180;
 
 class Accumulator {
  public:
@@ -55,12 +69,24 @@ class Accumulator {
   const SkyPoint* points() const { return points_; }
   std::size_t size() const { return n_; }
   std::uint32_t dropped_full() const { return dropped_full_; }  ///< oldest points dropped at capacity
+  /// Points not kept, or given up, at capacity because a stored point bounds the skymask better.
+  std::uint32_t thinned_full() const { return thinned_full_; }
+  /// New points stored so far (appended or in a bound's place; not refreshes or thinned ones).
+  std::uint32_t stored() const { return stored_; }
   std::uint32_t motion_resets() const { return motion_resets_; }
 
  private:
   void expire(double t_s);
   void insert(const SkyPoint& p);  ///< add_point without the checks
   void erase(std::size_t i);
+  void remove(std::size_t i);  ///< erase that keeps earlier epochs' points in front
+  void drop_oldest();
+  /// Full with boundary bins: stores p by the rules above; false when p is not kept.
+  bool insert_bounded(const SkyPoint& p);
+  std::size_t bin_of(const SkyPoint& p) const;
+  bool is_bound(std::size_t i) const;
+  void rebuild_bounds();
+  void moved(std::size_t from, std::size_t to);  ///< bound indices follow a point's move
 
   AccumulatorParams params_;
   SkyPoint points_[kMaxSkymaskPoints];
@@ -74,7 +100,13 @@ class Accumulator {
   double anchor_m_[3] = {0, 0, 0};
   bool have_anchor_ = false;
   int away_count_ = 0;
-  std::uint32_t dropped_full_ = 0, motion_resets_ = 0;
+  std::uint32_t dropped_full_ = 0, thinned_full_ = 0, motion_resets_ = 0, stored_ = 0;
+  /// Per bin: index of the lowest LOS / highest NLOS point (-1: none); valid unless dirty.
+  std::int16_t low_los_[kBoundaryBins] = {};
+  std::int16_t high_nlos_[kBoundaryBins] = {};
+  std::size_t bins_ = 0;
+  bool bounds_dirty_ = true;
+  std::size_t scan_ = 0;  ///< where the search for a point that bounds nothing resumes
 };
 
 }  // namespace skyvis::skymask

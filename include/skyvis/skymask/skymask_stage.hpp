@@ -27,7 +27,7 @@ struct SkymaskConfig {
   SplineParams spline;
   SvmSkymaskParams svm;
   /// window_s = 0: every epoch on its own points (the papers); > 0 accumulates.
-  AccumulatorParams accumulate{0.0f, 1.0f, 30.0f, 3};
+  AccumulatorParams accumulate{0.0f, 1.0f, 30.0f, 3, 3.0f};
   /// A tracked satellite whose classifier score lies within this margin of the decision
   /// (|score| < margin) has a guessed label and is left out; satellites without a score (not
   /// tracked) always count. NaN here: none left out; the Engine replaces NaN by its
