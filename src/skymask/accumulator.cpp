@@ -11,6 +11,7 @@ namespace {
 constexpr float kDegToRad = 0.017453292519943295f;
 /// Offsets beyond this are rebased, so a float offset keeps ~1 ms resolution.
 constexpr double kRebaseAfterS = 4096.0;
+static_assert(kMaxSkymaskPoints <= 32767, "bound indices are int16");
 
 bool finite_nonneg(float v) { return std::isfinite(v) && v >= 0.0f; }
 

@@ -358,19 +358,24 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     sol.approximate_position = true;
   }
 
-  // Az/el at the solution, else at the last known (or approximate) position, else at the held
-  // one. A fix or approximate position becomes the held position.
+  // Az/el at the solution or approximate position (which become the held position), else at
+  // the recent fix the solve started from, else at the held position.
   const double* rx = sol.fix ? sol.ecef_m : (known ? x : nullptr);
-  if (rx != nullptr && norm3(rx) > 6.0e6 && norm3(rx) < 7.0e6) {  // near the Earth's surface only
+  const bool near_earth = rx != nullptr && norm3(rx) > 6.0e6 && norm3(rx) < 7.0e6;
+  if (near_earth && (sol.fix || sol.approximate_position)) {
     have_geometry_ = true;
     for (int k = 0; k < 3; ++k) geometry_ecef_m_[k] = rx[k];
     geometry_week_ = epoch.week;
     geometry_tow_s_ = epoch.tow_s;
+  } else if (near_earth) {
+    sol.held_position = true;  // the prior fix (≤ max_prior_age_s)
   } else if (have_geometry_ && epoch.week != 0 &&
              std::fabs(nav::seconds_between(epoch.week, epoch.tow_s, geometry_week_, geometry_tow_s_)) <=
                  config_.max_geometry_age_s) {
     rx = geometry_ecef_m_;
     sol.held_position = true;
+  } else {
+    rx = nullptr;
   }
   if (rx != nullptr) {
     for (int k = 0; k < 3; ++k) sol.geometry_ecef_m[k] = rx[k];
