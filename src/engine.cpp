@@ -96,9 +96,16 @@ Engine::Engine(const EngineConfig& config) : config_(config), position_(config.p
 Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {
   skymask::SkymaskConfig c = config;
   if (std::isnan(c.label_margin)) {  // by classifier: the C/N0 rule's scores are dB from the threshold
-    c.label_margin = config_.classify.method == classify::Method::Cn0 ? skymask::kCn0LabelMarginDb : 0.0f;
+    c.label_margin = classify_.config().method == classify::Method::Cn0 ? skymask::kCn0LabelMarginDb : 0.0f;
   }
-  return skymask_.configure(c);
+  const Status st = skymask_.configure(c);
+  if (st == Status::Ok) skymask_requested_ = config;
+  return st;
+}
+
+void Engine::set_classify_config(const classify::ClassifyConfig& config) {
+  classify_.configure(config);
+  (void)set_skymask_config(skymask_requested_);  // valid before, so valid now
 }
 
 void Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {

@@ -74,11 +74,14 @@ class Engine : private ubx::FrameHandler {
   void set_position_config(const solve::PositionConfig& config) { position_.configure(config); }
   const solve::PositionConfig& position_config() const { return position_.config(); }
   /// Changes the classification settings between epochs.
-  void set_classify_config(const classify::ClassifyConfig& config) { classify_.configure(config); }
+  /// A NaN skymask label margin follows the new classifier.
+  void set_classify_config(const classify::ClassifyConfig& config);
   const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
   /// Changes the skymask settings between epochs (InvalidArgument: nothing changed).
-  /// A NaN label margin becomes the classifier's (SkymaskConfig::label_margin).
+  /// A NaN label margin becomes the classifier's, now and whenever the classifier changes
+  /// (SkymaskConfig::label_margin).
   [[nodiscard]] Status set_skymask_config(const skymask::SkymaskConfig& config);
+  /// The stage's settings in effect (the label margin resolved).
   const skymask::SkymaskConfig& skymask_config() const { return skymask_.config(); }
   /// Scratch for skymask::Method::Svm (caller-owned, see SkymaskStage::set_svm_estimator).
   void set_skymask_svm_estimator(skymask::SvmEstimator* estimator) { skymask_.set_svm_estimator(estimator); }
@@ -116,6 +119,8 @@ class Engine : private ubx::FrameHandler {
   solve::PositionStage position_;
   classify::ClassifyStage classify_;
   skymask::SkymaskStage skymask_;
+  /// The skymask settings as given (a NaN label margin is resolved per classifier).
+  skymask::SkymaskConfig skymask_requested_;
   bool include_[kMaxMeasurements] = {};  ///< WLS-NE: measurement used in the final solve
 
   // Scratch for the decoders: one of each message, reused.

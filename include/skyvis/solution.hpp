@@ -63,11 +63,13 @@ struct Solution {
   /// No fix, but the satellites' az/el come from a single-clock position of four or more
   /// satellites without mask or RAIM (geometry for the classifier and skymask only).
   bool approximate_position = false;
-  /// No position of this epoch's own: the az/el come from the last fix or approximate position
-  /// (PositionConfig::max_geometry_age_s).
+  /// The az/el come from another position than this epoch's fix or approximate position: the
+  /// solve's starting point (a recent fix, the receiver's own) or the last fix or approximate
+  /// position (PositionConfig::max_geometry_age_s), e.g. when the epoch has neither or its fix
+  /// lies far from the Earth's surface.
   bool held_position = false;
-  /// The position the satellites' az/el were computed from (the fix, the approximate or the
-  /// held position); valid when `fix`, `approximate_position` or `held_position`.
+  /// The az/el of the satellite table were computed from geometry_ecef_m.
+  bool geometry_valid = false;
   double geometry_ecef_m[3] = {0, 0, 0};
 };
 

@@ -142,6 +142,7 @@ py::dict solution_dict(const Solution& s) {
   d["nlos_kept"] = s.nlos_kept;
   d["approximate_position"] = s.approximate_position;
   d["held_position"] = s.held_position;
+  d["geometry_valid"] = s.geometry_valid;
   d["geometry_ecef_m"] = py::make_tuple(s.geometry_ecef_m[0], s.geometry_ecef_m[1], s.geometry_ecef_m[2]);
   d["lat_deg"] = s.lat_deg;
   d["lon_deg"] = s.lon_deg;

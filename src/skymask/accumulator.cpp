@@ -33,7 +33,7 @@ Status Accumulator::configure(const AccumulatorParams& params) {
 }
 
 void Accumulator::clear() {
-  n_ = 0;
+  n_ = before_ = 0;
   bounds_dirty_ = true;
   have_time_ = false;
   have_anchor_ = false;
@@ -106,8 +106,24 @@ bool Accumulator::insert_bounded(const SkyPoint& p) {
     const bool tighter = p.los ? p.elevation_deg < b.elevation_deg : p.elevation_deg > b.elevation_deg;
     ++thinned_full_;  // p, or the bound it replaces
     if (!tighter) return false;
-    points_[*bound] = p;
-    age_base_s_[*bound] = now_s_;
+    std::size_t j = static_cast<std::size_t>(*bound);
+    if (j < before_) {  // p belongs to this epoch: move the slot out of the earlier points
+      const std::size_t last = before_ - 1;
+      if (j != last) {
+        const SkyPoint q = points_[last];
+        const float age = age_base_s_[last];
+        points_[last] = points_[j];
+        age_base_s_[last] = age_base_s_[j];
+        points_[j] = q;
+        age_base_s_[j] = age;
+        moved(last, j);  // the other point's bound index, if any; *bound (== j) is set below
+      }
+      --before_;
+      j = last;
+    }
+    points_[j] = p;
+    age_base_s_[j] = now_s_;
+    *bound = static_cast<std::int16_t>(j);
     ++stored_;
     return true;
   }
@@ -151,7 +167,7 @@ void Accumulator::expire(double t_s) {
 bool Accumulator::begin_epoch(double t_s) {
   if (!std::isfinite(t_s)) return false;
   if (!have_time_ || t_s < newest_s_) {  // first epoch, or time went back: a new recording
-    n_ = 0;
+    n_ = before_ = 0;
     base_s_ = t_s;
     bounds_dirty_ = true;
   }
@@ -237,7 +253,7 @@ bool Accumulator::update_position(const double position_m[3]) {
     return false;
   }
   if (++away_count_ < params_.motion_confirm) return false;
-  n_ = 0;
+  n_ = before_ = 0;
   bounds_dirty_ = true;
   away_count_ = 0;
   for (int k = 0; k < 3; ++k) anchor_m_[k] = position_m[k];

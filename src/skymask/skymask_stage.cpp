@@ -49,14 +49,14 @@ void SkymaskStage::process(EpochResult& epoch) {
       continue;
     }
     SkyPoint p{s.azimuth_deg, s.elevation_deg, s.label == static_cast<std::int8_t>(Label::Los)};
+    const std::uint32_t stored = acc_.stored();
     if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p) != Status::Ok) continue;
-    ++out.epoch_points;
+    out.epoch_points = static_cast<std::uint16_t>(out.epoch_points + (acc_.stored() - stored));
   }
   if (source_ != nullptr) {
     const Solution& sol = epoch.solution;
-    const bool have_position = sol.fix || sol.approximate_position || sol.held_position;
     const std::uint32_t stored = acc_.stored();
-    source_->add_points(epoch.week, epoch.tow_s, have_position ? sol.geometry_ecef_m : nullptr, acc_);
+    source_->add_points(epoch.week, epoch.tow_s, sol.geometry_valid ? sol.geometry_ecef_m : nullptr, acc_);
     // New points stored (those that only refresh a stored point or bound nothing do not count).
     out.side_points = static_cast<std::uint16_t>(acc_.stored() - stored);
   }

@@ -368,7 +368,7 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     geometry_week_ = epoch.week;
     geometry_tow_s_ = epoch.tow_s;
   } else if (near_earth) {
-    sol.held_position = true;  // the prior fix (≤ max_prior_age_s)
+    sol.held_position = true;  // the solve's starting point (a recent fix, the receiver's)
   } else if (have_geometry_ && epoch.week != 0 &&
              std::fabs(nav::seconds_between(epoch.week, epoch.tow_s, geometry_week_, geometry_tow_s_)) <=
                  config_.max_geometry_age_s) {
@@ -378,6 +378,7 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     rx = nullptr;
   }
   if (rx != nullptr) {
+    sol.geometry_valid = true;
     for (int k = 0; k < 3; ++k) sol.geometry_ecef_m[k] = rx[k];
   }
   write_measurements(epoch, rx);

@@ -131,3 +131,27 @@ TEST_CASE("engine_decodes_ephemerides_from_its_stream") {
   CHECK(glonass == 8);
   CHECK(count(2, 36) > 0);  // Galileo: convbin cannot decode it on this firmware; we must
 }
+
+TEST_CASE("skymask_label_margin_follows_the_classifier") {
+  // The firmware image builds a default engine (C/N0 rule) and then switches to the SVM: the
+  // margin of the C/N0 rule's dB must not stay on the SVM's decision values.
+  auto engine = std::make_unique<skyvis::Engine>();
+  CHECK(engine->skymask_config().label_margin == skyvis::skymask::kCn0LabelMarginDb);
+  skyvis::classify::ClassifyConfig c = engine->classify_config();
+  c.method = skyvis::classify::Method::Svm;
+  engine->set_classify_config(c);
+  CHECK(engine->skymask_config().label_margin == 0.0f);
+  c.method = skyvis::classify::Method::Cn0;
+  engine->set_classify_config(c);
+  CHECK(engine->skymask_config().label_margin == skyvis::skymask::kCn0LabelMarginDb);
+  // An explicit margin stays whatever the classifier.
+  skyvis::skymask::SkymaskConfig s = engine->skymask_config();
+  s.label_margin = 2.0f;
+  REQUIRE(engine->set_skymask_config(s) == skyvis::Status::Ok);
+  c.method = skyvis::classify::Method::Svm;
+  engine->set_classify_config(c);
+  CHECK(engine->skymask_config().label_margin == 2.0f);
+  s.label_margin = -1.0f;
+  CHECK(engine->set_skymask_config(s) == skyvis::Status::InvalidArgument);
+  CHECK(engine->skymask_config().label_margin == 2.0f);
+}

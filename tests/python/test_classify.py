@@ -132,6 +132,7 @@ def test_epochs_without_a_position_hold_the_last_one_for_az_el(tmp_path):
         kind = ("fix" if s["fix"] else "approximate" if s["approximate_position"] else
                 "held" if s["held_position"] else "none")
         kinds[kind] += 1
+        assert s["geometry_valid"] == (kind != "none")
         tracked = e.sats[e.sats["tracked"] == 1]
         if kind == "none":
             assert np.all(np.isnan(tracked["elevation_deg"]))

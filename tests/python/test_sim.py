@@ -244,24 +244,33 @@ def test_static_multipath_is_a_gauss_markov_process(tmp_path):
 
 
 @needs_shared
-def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path):
+@pytest.mark.parametrize("moving", [False, True], ids=["static", "moving"])
+def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path, moving):
     """Noise off: the carrier phase carries range, clocks, troposphere and (advanced) ionosphere,
     so its change over an epoch must equal the mean of the two Dopplers — also near the horizon,
-    where the troposphere alone changes by up to metres per second. Decoded by pyubx2."""
+    where the troposphere alone changes by up to metres per second, and for a receiver driving
+    at 10 m/s (open sky: no NLOS extra path). Decoded by pyubx2."""
     import io
 
     from pyubx2 import UBXReader
 
     text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
         '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace("duration_s = 60", "duration_s = 120")
+    name = "A"
+    if moving:
+        name = "drive"
+        text = text.replace('[[points]]\nname = "A"\nlat = 50.0001\nlon = 10.0001',
+                            '[trajectory]\nname = "drive"\nwaypoints = [[50.0001, 10.0001], [50.0001, 10.0181]]\n'
+                            'speed_m_s = 10.0')
+        assert "[trajectory]" in text
     assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
     el = {}
-    for t in simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"):
+    for t in simulator.iter_truth(tmp_path / f"open_exact_{name}.truth.jsonl"):
         for s in t["sats"]:
             el[(s["gnss"], s["sv"])] = min(el.get((s["gnss"], s["sv"]), 90.0), s["el"])
     lam = {0: 299792458.0 / 1575.42e6, 2: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
     series: dict = {}
-    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "open_exact_A.ubx").read_bytes())):
+    for _raw, msg in UBXReader(io.BytesIO((tmp_path / f"open_exact_{name}.ubx").read_bytes())):
         if msg.identity == "RXM-RAWX":
             for k in range(1, msg.numMeas + 1):
                 g = lambda f: getattr(msg, f"{f}_{k:02d}")  # noqa: E731

@@ -259,3 +259,25 @@ def test_accumulator_bad_parameters(params, message):
 def test_svm_readout_is_checked():
     with pytest.raises(ValueError, match="readout"):
         sm.estimate([10.0], [20.0], [True], method="svm", readout="median")
+
+
+def test_full_accumulator_never_thins_an_epoch_against_itself():
+    """Thinning compares a new point with earlier epochs only. When full, a point of this epoch
+    that takes a bound's place must not become an 'earlier' point the epoch's next points are
+    thinned against (found in review: LOS 10° then 9.5° kept only 10°; LOS 10° then NLOS 10.3°
+    kept only the NLOS)."""
+    az = [1.0] + [10 + (i % 100) * 3.4 for i in range(319)]
+    el = [20.0] + [2.0 + (i // 100) * 5 for i in range(319)]
+    los = [True] + [False] * 319
+    acc = sm.Accumulator(window_s=900, min_separation_deg=1.0, boundary_bin_deg=3.0)
+    acc.add(0.0, az, el, los)
+    assert len(acc) == _core.MAX_SKYMASK_POINTS
+    acc.add(1.0, [1.0, 1.0], [10.0, 9.5], [True, True])
+    a, e, lo = acc.points()
+    assert sorted(e[(a < 3) & lo].tolist()) == [9.5]  # the lowest LOS is the bin's bound
+    acc = sm.Accumulator(window_s=900, min_separation_deg=1.0, boundary_bin_deg=3.0)
+    acc.add(0.0, az, el, los)
+    acc.add(1.0, [1.0, 1.2], [10.0, 10.3], [True, False])
+    a, e, lo = acc.points()
+    bin0 = sorted((float(x), bool(y)) for x, y in zip(e[a < 3], lo[a < 3]))
+    assert bin0 == [(10.0, True), (pytest.approx(10.3), False)]

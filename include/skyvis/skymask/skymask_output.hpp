@@ -20,7 +20,7 @@ struct SkymaskOutput {
   float mask_deg[kSkymaskBins] = {};  ///< boundary elevation, element i at azimuth i+1° [deg]
   float sky_visibility = 0.0f;   ///< fraction of the sky above the boundary [0, 1]
   std::uint16_t points = 0;      ///< points the estimate used (accumulated window incl. side input)
-  std::uint16_t epoch_points = 0;  ///< of these, this epoch's satellites
+  std::uint16_t epoch_points = 0;  ///< this epoch's satellites stored (not those that only refresh one)
   std::uint16_t side_points = 0;   ///< … and this epoch's side-input points
   /// This epoch's tracked satellites left out because their label lies within the label margin
   /// (SkymaskConfig::label_margin).

@@ -85,8 +85,9 @@ class PositionStage {
   void process(const nav::EphemerisStore& ephemerides, EpochResult& epoch,
                const bool* include = nullptr, const float* correction_m = nullptr);
 
-  /// Forgets the previous fix and held position (e.g. after a receiver clock reset or a jump
-  /// in the stream).
+  /// Forgets the previous fix and held position (for a caller that knows the receiver moved or
+  /// the stream jumped; the engine does not call it on a receiver clock reset, which does not
+  /// move the receiver).
   void reset() { have_prior_ = have_geometry_ = false; }
 
  private:

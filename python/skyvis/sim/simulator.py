@@ -188,7 +188,13 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             rx = geodetic_to_ecef(lat, lon, h)
             week, tow = int(t_true // WEEK_S), t_true % WEEK_S
             pred = source.engine.predict_satellites(week, tow, rx, systems)
-            delay_rate = _delay_rates(source.engine, t_true, rx, systems)
+            if track.static:
+                rx_around = (rx, rx)
+            else:  # the receiver's own motion is part of the carrier's rate
+                h = DELAY_RATE_STEP_S
+                rx_around = tuple(geodetic_to_ecef(*city.to_geodetic(*track.position(k * dt + d)))
+                                  for d in (h, -h))
+            delay_rate = _delay_rates(source.engine, t_true, rx_around, systems)
             if k == 0 and len(pred) == 0:
                 raise ScenarioError(f"no satellite of {systems} has a valid ephemeris at the start "
                                     f"(GPS week {week}, tow {tow:.0f} s): outside the ephemeris source's validity")
@@ -255,16 +261,18 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
 DELAY_RATE_STEP_S = 0.05
 
 
-def _delay_rates(engine, t_true, rx, systems) -> dict:
-    """{(gnss, sv): (d range/dt [m/s] with the Sagnac term, d tropo/dt [m/s], d iono/dt [m/s]
-    at the model's reference frequency, d satellite clock/dt [s/s] with its relativistic
-    term)}: the carrier sees every delay change, so the Doppler must carry all their rates —
-    near the horizon the troposphere alone changes by centimetres to metres per second."""
+def _delay_rates(engine, t_true, rx_around, systems) -> dict:
+    """{(gnss, sv): (d range/dt [m/s] with the Sagnac term and the receiver's motion, d tropo/dt
+    [m/s], d iono/dt [m/s] at the model's reference frequency, d satellite clock/dt [s/s] with
+    its relativistic term)}: the carrier sees every delay change, so the Doppler must carry all
+    their rates — near the horizon the troposphere alone changes by centimetres to metres per
+    second. rx_around: the receiver at t + h and t − h. Not included: the rate of a NLOS extra
+    path (mm/s for a static receiver; for a moving one a known gap)."""
     h = DELAY_RATE_STEP_S
     ahead, behind = ({(int(p["gnss_id"]), int(p["sv_id"])): np.array(
         [float(p["range_m"]), float(p["tropo_m"]), float(p["iono_m"]), float(p["clock_bias_s"])])
         for p in engine.predict_satellites(int(t // WEEK_S), t % WEEK_S, rx, systems)}
-        for t in (t_true + h, t_true - h))
+        for t, rx in ((t_true + h, rx_around[0]), (t_true - h, rx_around[1])))
     return {k: tuple((a - behind[k]) / (2 * h)) for k, a in ahead.items() if k in behind}
 
 
