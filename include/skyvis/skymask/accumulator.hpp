@@ -16,8 +16,8 @@
 /// thinned_full). Only when every stored point is a bound does the oldest go (dropped_full).
 /// With boundary_bin_deg = 0 the oldest point always goes. 3° bins: their 240 bounds fit the
 /// capacity; on the training sites 300 s of GNSS + LEO give 1.1 pp / 4.4° (spline) and
-/// 1.3 pp / 3.6° (SVM) against 2.3 pp / 7.3° and 2.4 pp / 6.2° when the oldest goes (2° and 4°
-/// bins: within 0.2°).
+/// 1.2 pp / 3.5° (SVM) against 2.3 pp / 7.3° and 2.4 pp / 6.2° when the oldest goes (2° and 4°
+/// bins: within 0.3°).
 /// Motion: positions (any Cartesian frame, metres) are compared with the window's anchor; when
 /// `motion_confirm` consecutive positions lie farther than `motion_reset_m`, the receiver has
 /// moved — the window is cleared and the anchor moves there. Consecutive positions are required
