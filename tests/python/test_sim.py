@@ -288,3 +288,43 @@ def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path, moving):
     # GPS satellites 1–2 mm/s (the Sagnac term of the range): it must include a low satellite.
     assert el[low] < 10.0
     assert max(worst.values()) < 0.002
+
+
+@needs_shared
+def test_doppler_of_a_moving_receiver_carries_the_nlos_path_rate(tmp_path):
+    """Driving through Shibuya, noise off: while a satellite stays NLOS off the same wall, its
+    carrier phase (which includes the extra path) changes by the mean Doppler. Along a street
+    the wall distance hardly changes, so the extra path's rate is small here: without it in the
+    Doppler the 90th percentile is 1.9 mm/s, with it 0.6 mm/s. Decoded by pyubx2."""
+    import io
+
+    from pyubx2 import UBXReader
+
+    if not BUILDINGS.exists():
+        pytest.skip("../shared/data/buildings absent")
+    text = (SCENARIOS / "shibuya_drive.toml").read_text().replace("../../shared", str(SHARED.parent)).replace(
+        "duration_s = 120", "duration_s = 60") + "\n[signal]\nnoise = false\n"
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    truth = list(simulator.iter_truth(tmp_path / "shibuya_drive_drive.truth.jsonl"))
+    state = [{(s["gnss"], s["sv"]): (s["state"], s["reflector_distance_m"]) for s in t["sats"]} for t in truth]
+    lam = {0: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
+    series: dict = {}
+    k = -1
+    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "shibuya_drive_drive.ubx").read_bytes())):
+        if msg.identity != "RXM-RAWX":
+            continue
+        k += 1
+        for i in range(1, msg.numMeas + 1):
+            g = lambda f: getattr(msg, f"{f}_{i:02d}")  # noqa: E731
+            series.setdefault((g("gnssId"), g("svId")), []).append((k, g("cpMes"), g("doMes")))
+    nlos = []
+    for key, v in series.items():
+        for a, b in zip(v[:-1], v[1:]):
+            s0, s1 = state[a[0]][key], state[b[0]][key]
+            same_wall = s0[0] == s1[0] == "NLOS" and abs(s0[1] - s1[1]) < 0.5
+            if b[0] == a[0] + 1 and same_wall:
+                nlos.append(abs(lam[key[0]] * ((b[1] - a[1]) + 0.5 * (a[2] + b[2]))))
+    print(f"{len(nlos)} NLOS steps off the same wall: median |Δφ/Δt + D̄|·λ {np.median(nlos):.4f} m/s, "
+          f"90 % {np.percentile(nlos, 90):.4f} m/s")
+    assert len(nlos) > 20
+    assert np.percentile(nlos, 90) < 0.001

@@ -189,12 +189,11 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             week, tow = int(t_true // WEEK_S), t_true % WEEK_S
             pred = source.engine.predict_satellites(week, tow, rx, systems)
             if track.static:
-                rx_around = (rx, rx)
+                enu_around, rx_around = None, (rx, rx)
             else:  # the receiver's own motion is part of the carrier's rate
-                h = DELAY_RATE_STEP_S
-                rx_around = tuple(geodetic_to_ecef(*city.to_geodetic(*track.position(k * dt + d)))
-                                  for d in (h, -h))
-            delay_rate = _delay_rates(source.engine, t_true, rx_around, systems)
+                enu_around = tuple(track.position(k * dt + d) for d in (DELAY_RATE_STEP_S, -DELAY_RATE_STEP_S))
+                rx_around = tuple(geodetic_to_ecef(*city.to_geodetic(*e)) for e in enu_around)
+            around = _predict_around(source.engine, t_true, rx_around, systems)
             if k == 0 and len(pred) == 0:
                 raise ScenarioError(f"no satellite of {systems} has a valid ephemeris at the start "
                                     f"(GPS week {week}, tow {tow:.0f} s): outside the ephemeris source's validity")
@@ -228,9 +227,12 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
                     lock_start.pop((gnss, sv), None)
                     multipath.drop((gnss, sv))
                     continue
+                sides = around.get((gnss, sv))
+                extra_rate = (_extra_path_rate(near, enu_around, sides, extra)
+                              if state == NLOS and enu_around is not None else 0.0)
                 rows.append(_measurement(p, gnss, sv, clk, scenario.clock_drift_s_s, extra, cn0, el, state,
                                          params, rng, ambiguity, lock_start, t_true, multipath,
-                                         delay_rate.get((gnss, sv))))
+                                         None if sides is None else _delay_rate(*sides), extra_rate))
             tag_week, tag_tow = int(t_tag // WEEK_S), t_tag % WEEK_S
             writer.write_rawx(tag_week, tag_tow, LEAP_S, rows)
             if scenario.nav_pvt:  # the receiver's own fix: here the truth, as a perfect receiver
@@ -261,23 +263,40 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
 DELAY_RATE_STEP_S = 0.05
 
 
-def _delay_rates(engine, t_true, rx_around, systems) -> dict:
-    """{(gnss, sv): (d range/dt [m/s] with the Sagnac term and the receiver's motion, d tropo/dt
-    [m/s], d iono/dt [m/s] at the model's reference frequency, d satellite clock/dt [s/s] with
-    its relativistic term)}: the carrier sees every delay change, so the Doppler must carry all
-    their rates — near the horizon the troposphere alone changes by centimetres to metres per
-    second. rx_around: the receiver at t + h and t − h. Not included: the rate of a NLOS extra
-    path (mm/s for a static receiver; for a moving one a known gap)."""
+def _predict_around(engine, t_true, rx_around, systems) -> dict:
+    """{(gnss, sv): (ahead, behind)}: [range, tropo, iono, satellite clock, az, el] of each
+    satellite at t + h from rx_around[0] and at t − h from rx_around[1]."""
     h = DELAY_RATE_STEP_S
     ahead, behind = ({(int(p["gnss_id"]), int(p["sv_id"])): np.array(
-        [float(p["range_m"]), float(p["tropo_m"]), float(p["iono_m"]), float(p["clock_bias_s"])])
+        [float(p["range_m"]), float(p["tropo_m"]), float(p["iono_m"]), float(p["clock_bias_s"]),
+         float(p["azimuth_deg"]), float(p["elevation_deg"])])
         for p in engine.predict_satellites(int(t // WEEK_S), t % WEEK_S, rx, systems)}
         for t, rx in ((t_true + h, rx_around[0]), (t_true - h, rx_around[1])))
-    return {k: tuple((a - behind[k]) / (2 * h)) for k, a in ahead.items() if k in behind}
+    return {k: (a, behind[k]) for k, a in ahead.items() if k in behind}
+
+
+def _delay_rate(ahead, behind) -> tuple:
+    """(d range/dt [m/s] with the Sagnac term and the receiver's motion, d tropo/dt [m/s],
+    d iono/dt [m/s] at the model's reference frequency, d satellite clock/dt [s/s] with its
+    relativistic term): the carrier sees every delay change, so the Doppler must carry all their
+    rates — near the horizon the troposphere alone changes by centimetres to metres per second."""
+    return tuple((ahead[:4] - behind[:4]) / (2 * DELAY_RATE_STEP_S))
+
+
+def _extra_path_rate(walls, enu_around, sides, extra_now: float) -> float:
+    """Rate [m/s] of a moving receiver's NLOS extra path, from the reflection at t ± h (for a
+    static receiver it is mm/s and left out). A change of reflector within the step is a jump of
+    the path, not a rate (a receiver would slip there): 0."""
+    if sides is None:
+        return 0.0
+    hits = [reflection(walls, e, float(s[4]), float(s[5]), WALL_RANGE_M) for e, s in zip(enu_around, sides)]
+    if any(x is None or abs(x[0] - extra_now) > 1.0 for x in hits):
+        return 0.0
+    return (hits[0][0] - hits[1][0]) / (2 * DELAY_RATE_STEP_S)
 
 
 def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, ambiguity, lock_start, t_true,
-                 multipath, delay_rate):
+                 multipath, delay_rate, extra_rate=0.0):
     from skyvis.sim.ubx_writer import RawxMeasurement
 
     sig, f = PRIMARY[gnss]
@@ -303,12 +322,12 @@ def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, am
     if key not in ambiguity:
         ambiguity[key] = float(rng.integers(-2 ** 20, 2 ** 20)) if params.noise else 0.0
     cp = (common - iono) / lam + ambiguity[key]
-    # The carrier's rate: geometry, the clocks, the troposphere's delay rate and the ionosphere's
-    # with the sign of its phase advance.
+    # The carrier's rate: geometry, the clocks, the NLOS extra path, the troposphere's delay rate
+    # and the ionosphere's with the sign of its phase advance.
     range_rate, tropo_rate, iono_rate_ref, clock_rate = delay_rate if delay_rate is not None else (
         float(p["range_rate_m_s"]), 0.0, 0.0, float(p["clock_drift_s_s"]))
     iono_rate = iono_rate_ref * (float(p["iono_ref_freq_hz"]) / f) ** 2
-    rate = range_rate + C * (drift - clock_rate) + tropo_rate - iono_rate
+    rate = range_rate + C * (drift - clock_rate) + tropo_rate - iono_rate + extra_rate
     doppler = -rate / lam + (rng.normal(0.0, params.doppler_noise_hz) if params.noise else 0.0)
     lock_start.setdefault(key, t_true)
     return RawxMeasurement(gnss_id=gnss, sv_id=sv, sig_id=sig, freq_id=(k + 7) if gnss == 6 else 0, pr_m=pr,
