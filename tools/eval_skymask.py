@@ -34,12 +34,6 @@ METHODS = ("spline", "svm", "naive")
 DEFAULT_TLES = ("starlink.txt", "oneweb.txt", "globalstar.txt", "orbcomm.txt", "iridium-next.txt")
 
 
-def sm_defaults() -> dict:
-    from skyvis.skymask import ACCUMULATOR_DEFAULTS
-
-    return ACCUMULATOR_DEFAULTS
-
-
 def truth_points(epoch: dict):
     sats = [s for s in epoch["sats"] if s["el"] > 0.0]
     az = np.array([s["az"] for s in sats], float)
@@ -265,6 +259,8 @@ def evaluate(truth_files, args, nav) -> None:
 
 
 def main() -> int:
+    from skyvis.skymask import ACCUMULATOR_DEFAULTS
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "shibuya10.toml"))
     ap.add_argument("--sim", metavar="DIR", help="an existing simulator output of --scenario instead of simulating")
@@ -277,7 +273,7 @@ def main() -> int:
     ap.add_argument("--tle-time", default="2024-07-16T12:00:00Z", help="UTC of the LEO sky at each scenario start")
     ap.add_argument("--tle-max", type=int, default=200, help="LEO points per epoch (as skyvis-stream --tle-max)")
     ap.add_argument("--leo-every", type=int, default=10, help="LEO points every N seconds when accumulating")
-    ap.add_argument("--boundary-bin", type=float, default=sm_defaults()["boundary_bin_deg"],
+    ap.add_argument("--boundary-bin", type=float, default=ACCUMULATOR_DEFAULTS["boundary_bin_deg"],
                     help="accumulator boundary bin [deg] when full (0: drop the oldest)")
     ap.add_argument("--runs", type=int, default=100, help="flip runs per accuracy level for Fig. 15 (0: skip)")
     ap.add_argument("--no-replay", action="store_true", help="skip the C/N0 and SVM classification tables")

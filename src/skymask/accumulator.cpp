@@ -90,22 +90,18 @@ void Accumulator::rebuild_bounds() {
   for (std::size_t k = 0; k < bins_; ++k) low_los_[k] = high_nlos_[k] = -1;
   for (std::size_t i = 0; i < n_; ++i) {
     const SkyPoint& p = points_[i];
-    std::int16_t& b = p.los ? low_los_[bin_of(p)] : high_nlos_[bin_of(p)];
-    if (b < 0 || (p.los ? p.elevation_deg < points_[b].elevation_deg : p.elevation_deg > points_[b].elevation_deg))
-      b = static_cast<std::int16_t>(i);
+    std::int16_t& b = bound_of(p);
+    if (tighter(p, b)) b = static_cast<std::int16_t>(i);
   }
   bounds_dirty_ = false;
 }
 
 bool Accumulator::insert_bounded(const SkyPoint& p) {
   if (bounds_dirty_) rebuild_bounds();
-  const std::size_t k = bin_of(p);
-  std::int16_t* bound = p.los ? &low_los_[k] : &high_nlos_[k];
+  std::int16_t* bound = &bound_of(p);
   if (*bound >= 0) {
-    const SkyPoint& b = points_[*bound];
-    const bool tighter = p.los ? p.elevation_deg < b.elevation_deg : p.elevation_deg > b.elevation_deg;
     ++thinned_full_;  // p, or the bound it replaces
-    if (!tighter) return false;
+    if (!tighter(p, *bound)) return false;
     std::size_t j = static_cast<std::size_t>(*bound);
     if (j < before_) {  // p belongs to this epoch: move the slot out of the earlier points
       const std::size_t last = before_ - 1;
@@ -143,7 +139,7 @@ bool Accumulator::insert_bounded(const SkyPoint& p) {
   } else {
     drop_oldest();
     if (bounds_dirty_) rebuild_bounds();
-    bound = p.los ? &low_los_[k] : &high_nlos_[k];
+    bound = &bound_of(p);
   }
   points_[n_] = p;
   age_base_s_[n_] = now_s_;
@@ -221,9 +217,8 @@ void Accumulator::insert(const SkyPoint& p) {
     drop_oldest();
   }
   if (!bounds_dirty_ && bins_ > 0) {  // keep the bounds current for the moment the store is full
-    std::int16_t& b = p.los ? low_los_[bin_of(p)] : high_nlos_[bin_of(p)];
-    if (b < 0 || (p.los ? p.elevation_deg < points_[b].elevation_deg : p.elevation_deg > points_[b].elevation_deg))
-      b = static_cast<std::int16_t>(n_);
+    std::int16_t& b = bound_of(p);
+    if (tighter(p, b)) b = static_cast<std::int16_t>(n_);
   }
   points_[n_] = p;
   age_base_s_[n_] = now_s_;

@@ -98,6 +98,11 @@ Status state_at(const EphemerisRef& ref, const nav::GpsTime& t, nav::SatState& o
 }
 
 double norm3(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+/// A receiver position within 6000–7000 km of the Earth's centre (not a diverged solve).
+bool near_earth_surface(const double v[3]) {
+  const double r = norm3(v);
+  return r > 6.0e6 && r < 7.0e6;
+}
 
 double distance3(const double a[3], const double b[3]) {
   const double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
@@ -361,7 +366,7 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
   // Az/el at the solution or approximate position (which become the held position), else at
   // the recent fix the solve started from, else at the held position.
   const double* rx = sol.fix ? sol.ecef_m : (known ? x : nullptr);
-  const bool near_earth = rx != nullptr && norm3(rx) > 6.0e6 && norm3(rx) < 7.0e6;
+  const bool near_earth = rx != nullptr && near_earth_surface(rx);
   if (near_earth && (sol.fix || sol.approximate_position)) {
     have_geometry_ = true;
     for (int k = 0; k < 3; ++k) geometry_ecef_m_[k] = rx[k];
@@ -415,8 +420,7 @@ bool PositionStage::approximate_position(const nav::EphemerisStore& eph, const E
     known = true;
   }
   solver_out_.residual_m.clear();  // these residuals are no fix's: write_measurements skips them
-  const double r = norm3(x);
-  if (!known || !(r > 6.0e6 && r < 7.0e6)) return false;  // near the Earth's surface only
+  if (!known || !near_earth_surface(x)) return false;
   for (int k = 0; k < 3; ++k) out_ecef[k] = x[k];
   return true;
 }

@@ -36,6 +36,13 @@ def write_scenario(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
     return p
 
 
+def open_sky_text(duration_s: int) -> str:
+    """scenarios/open_sky_exact.toml with the shared log's absolute path and another duration."""
+    return (SCENARIOS / "open_sky_exact.toml").read_text().replace(
+        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace(
+        "duration_s = 60", f"duration_s = {duration_s}")
+
+
 def horizontal_errors(ubx: Path, truth: Path, **opts) -> tuple[np.ndarray, int]:
     by_tow = {round(t["tow"], 3): t for t in simulator.iter_truth(truth)}
     errs, n = [], 0
@@ -173,9 +180,7 @@ def test_bad_scenarios_give_one_error_line(tmp_path, case):
 @needs_shared
 def test_nav_pvt_and_leo_truth(tmp_path):
     tle = SHARED / "tle" / "celestrak_2024-07-16" / "iridium-next.txt"
-    text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
-        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace(
-        'duration_s = 60', f'duration_s = 10\ntle = "{tle}"') + "\n[output]\nnav_pvt = true\n"
+    text = open_sky_text(10).replace("duration_s = 10", f'duration_s = 10\ntle = "{tle}"') + "\n[output]\nnav_pvt = true\n"
     p = write_scenario(tmp_path, text)
     assert sim_cli(p, "-o", tmp_path, "--no-plots").returncode == 0
     truth = list(simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"))
@@ -215,9 +220,7 @@ def test_static_multipath_is_a_gauss_markov_process(tmp_path):
 
     from skyvis.sim.signal_model import SignalParams, multipath_sigma
 
-    text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
-        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace(
-        "duration_s = 60", "duration_s = 300").replace(
+    text = open_sky_text(300).replace(
         "noise = false", "code_noise_m_at_45 = 0.0\ncn0_noise_db = 0.0\ndoppler_noise_hz = 0.0")
     assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
     el = {}
@@ -254,8 +257,7 @@ def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path, moving):
 
     from pyubx2 import UBXReader
 
-    text = (SCENARIOS / "open_sky_exact.toml").read_text().replace(
-        '"../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'"{SFRBX_LOG}"').replace("duration_s = 60", "duration_s = 120")
+    text = open_sky_text(120)
     name = "A"
     if moving:
         name = "drive"

@@ -84,6 +84,13 @@ class Accumulator {
   /// Full with boundary bins: stores p by the rules above; false when p is not kept.
   bool insert_bounded(const SkyPoint& p);
   std::size_t bin_of(const SkyPoint& p) const;
+  /// The bound index of p's bin and label.
+  std::int16_t& bound_of(const SkyPoint& p) { return p.los ? low_los_[bin_of(p)] : high_nlos_[bin_of(p)]; }
+  /// True when p bounds its bin tighter than the stored point b (or b is none): lower for LOS,
+  /// higher for NLOS.
+  bool tighter(const SkyPoint& p, std::int16_t b) const {
+    return b < 0 || (p.los ? p.elevation_deg < points_[b].elevation_deg : p.elevation_deg > points_[b].elevation_deg);
+  }
   bool is_bound(std::size_t i) const;
   void rebuild_bounds();
   void moved(std::size_t from, std::size_t to);  ///< bound indices follow a point's move
