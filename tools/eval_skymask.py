@@ -6,7 +6,10 @@ the sensitivity curve of paper 000 Fig. 15.
     python tools/eval_skymask.py                      # simulate shibuya10 now (15 min per point)
     python tools/eval_skymask.py --sim DIR [--every 60] [--runs 100]
 
-Configurations (each with spline, svm and the naive baseline):
+Configurations (each with spline, svm and the naive baseline), tables 1–3b for two GNSS skies:
+the simulator's (the satellites of the scenario's broadcast ephemerides, visibility from its ray
+tracing) and a multi-GNSS receiver's (every GPS, GLONASS, Galileo, BeiDou and QZSS satellite of
+the 2024 GNSS element sets at --tle-time, visibility against the true skymask):
   1. GNSS only, single epoch, perfect classification (the truth file's LOS; NLOS, blocked and
      not-tracked satellites are NLOS, paper 000 Table 1);
   2. GNSS + LEO (the 2024 TLE set shifted to the scenario, --tle-time), single epoch, perfect;
@@ -110,15 +113,19 @@ def print_table(title: str, locs, results, sm) -> dict:
     return {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
 
 
-def leo_points(loc: Location, epoch: dict, leo, leo_time_s: float, max_points: int):
+def tle_points(loc: Location, epoch: dict, sats, start_s: float, max_points: Optional[int] = None):
+    """The TLE satellites above the horizon at the epoch (their sky taken `start_s` GPS seconds
+    at the scenario start), at most `max_points` spread over the sky as skyvis.leo_source does,
+    with their visibility against the true skymask."""
     from skyvis.leo_source import spread_subset
     from skyvis.sim.leo import los_above_skymask
 
     t0 = loc.epochs[0]["week"] * 604800.0 + loc.epochs[0]["tow"]
-    t = leo_time_s + (epoch["week"] * 604800.0 + epoch["tow"] - t0)
-    _, az, el = leo.az_el(int(t // 604800), t % 604800, epoch["lat"], epoch["lon"], epoch["height"])
+    t = start_s + (epoch["week"] * 604800.0 + epoch["tow"] - t0)
+    _, az, el = sats.az_el(int(t // 604800), t % 604800, epoch["lat"], epoch["lon"], epoch["height"])
     keep = np.flatnonzero(el > 0.0)
-    keep = keep[spread_subset(az[keep], el[keep], max_points)]  # as skyvis.leo_source.LeoSkySource
+    if max_points is not None:
+        keep = keep[spread_subset(az[keep], el[keep], max_points)]
     return az[keep], el[keep], los_above_skymask(loc.mask, az[keep], el[keep])
 
 
@@ -175,76 +182,93 @@ def sensitivity(locs, sm, runs: int, seed: int = 1) -> None:
             print(f"| {label} | {loc.name} | {sm.sky_visibility(loc.mask) * 100:.1f} | {m} | " + " | ".join(cells) + " |")
 
 
-def evaluate(truth_files, args, nav) -> None:
-    import skyvis.skymask as sm
-
-    locs = [Location(p) for p in truth_files]
-    summary = {}
+def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -> None:
+    """Configurations 1–3b for one GNSS sky: `gnss_points(loc, epoch)` and `leo_points(loc,
+    epoch)` (None: no LEO) give (az, el, los) with the true visibility."""
     every = args.every
+    results = [score(loc, [gnss_points(loc, e) for e in loc.epochs[::every]], sm) for loc in locs]
+    summary[f"GNSS ({sky}), single epoch, perfect"] = print_table(
+        f"1. GNSS only ({sky}), single epoch, perfect classification (paper 000 Table 3 / paper 001 Table 4)",
+        locs, results, sm)
 
-    results = [score(loc, [truth_points(e) for e in loc.epochs[::every]], sm) for loc in locs]
-    summary["GNSS, single epoch, perfect"] = print_table(
-        "1. GNSS only, single epoch, perfect classification (paper 000 Table 3 / paper 001 Table 4)", locs, results, sm)
-
-    if args.tle:
-        from skyvis.gpstime import parse_utc, utc_to_gps
-        from skyvis.sim.leo import LeoConstellation, load_tles
-
-        leo = LeoConstellation(load_tles(args.tle))
-        week, tow = utc_to_gps(parse_utc(args.tle_time), 18)
-        leo_s = week * 604800.0 + tow
-        results = []
-        n_leo = []
+    if leo_points is not None:
+        results, n_leo = [], []
         for loc in locs:
             sets = []
             for e in loc.epochs[::every]:
-                az, el, los = truth_points(e)
-                la, le, ll = leo_points(loc, e, leo, leo_s, args.tle_max)
+                az, el, los = gnss_points(loc, e)
+                la, le, ll = leo_points(loc, e)
                 n_leo.append(len(la))
                 sets.append((np.r_[az, la], np.r_[el, le], np.r_[los, ll]))
             results.append(score(loc, sets, sm))
-        summary["GNSS + LEO, single epoch, perfect"] = print_table(
-            f"2. GNSS + LEO, single epoch, perfect classification (paper 001 Table 5); LEO {args.tle_time}, "
+        summary[f"GNSS ({sky}) + LEO, single epoch, perfect"] = print_table(
+            f"2. GNSS ({sky}) + LEO, single epoch, perfect classification (paper 001 Table 5); LEO {args.tle_time}, "
             f"{np.mean(n_leo):.0f} LEO points per epoch on average", locs, results, sm)
 
     results = []
     for loc in locs:
         acc = sm.Accumulator(window_s=args.window)
         for e in loc.epochs:
-            acc.add(e["week"] * 604800.0 + e["tow"], *truth_points(e))
+            acc.add(e["week"] * 604800.0 + e["tow"], *gnss_points(loc, e))
         results.append(score(loc, [acc.points()], sm))
-    summary[f"GNSS, accumulated {args.window:.0f} s, perfect"] = print_table(
-        f"3. GNSS only, accumulated over {args.window:.0f} s (one estimate at the end of the scenario), perfect "
-        "classification", locs, results, sm)
+    summary[f"GNSS ({sky}), accumulated {args.window:.0f} s, perfect"] = print_table(
+        f"3. GNSS only ({sky}), accumulated over {args.window:.0f} s (one estimate at the end of the scenario), "
+        "perfect classification", locs, results, sm)
 
-    if args.tle:
+    if leo_points is not None:
         results, thinned = [], []
         for loc in locs:
             acc = sm.Accumulator(window_s=args.window, boundary_bin_deg=args.boundary_bin)
             t0 = loc.epochs[0]["week"] * 604800.0 + loc.epochs[0]["tow"]
             for e in loc.epochs:
                 t = e["week"] * 604800.0 + e["tow"]
-                az, el, los = truth_points(e)
+                az, el, los = gnss_points(loc, e)
                 if round(t - t0) % args.leo_every == 0:
-                    la, le, ll = leo_points(loc, e, leo, leo_s, args.tle_max)
+                    la, le, ll = leo_points(loc, e)
                     az, el, los = np.r_[az, la], np.r_[el, le], np.r_[los, ll]
                 acc.add(t, az, el, los)
             thinned.append(acc.thinned_full + acc.dropped_full)
             results.append(score(loc, [acc.points()], sm))
-        summary[f"GNSS + LEO, accumulated {args.window:.0f} s, perfect"] = print_table(
-            f"3b. GNSS + LEO accumulated over {args.window:.0f} s (LEO every {args.leo_every} s, "
+        summary[f"GNSS ({sky}) + LEO, accumulated {args.window:.0f} s, perfect"] = print_table(
+            f"3b. GNSS ({sky}) + LEO accumulated over {args.window:.0f} s (LEO every {args.leo_every} s, "
             f"{args.boundary_bin:g}° boundary bins; {np.mean(thinned):.0f} points thinned per location), perfect "
             "classification", locs, results, sm)
+
+
+def evaluate(truth_files, args, nav) -> None:
+    import skyvis.skymask as sm
+    from skyvis.gpstime import parse_utc, utc_to_gps
+    from skyvis.sim.leo import LeoConstellation, load_tles, receiver_gnss
+
+    locs = [Location(p) for p in truth_files]
+    summary = {}
+    week, tow = utc_to_gps(parse_utc(args.tle_time), 18)
+    tle_start_s = week * 604800.0 + tow
+    leo = None
+    if args.tle:
+        leo_sats = LeoConstellation(load_tles(args.tle))
+        leo = lambda loc, e: tle_points(loc, e, leo_sats, tle_start_s, args.tle_max)  # noqa: E731
+
+    # The simulator's sky: the satellites of the scenario's broadcast ephemerides, with the
+    # visibility its ray tracing gave.
+    perfect_tables(locs, "simulated, " + args.sim_systems, lambda loc, e: truth_points(e), leo, args, sm, summary)
+    if args.gnss_tle:
+        # The sky a multi-GNSS receiver sees: every GPS, GLONASS, Galileo, BeiDou and QZSS
+        # satellite of the element sets at --tle-time, visibility against the true skymask.
+        gnss_tles = receiver_gnss(load_tles(args.gnss_tle))
+        gnss_sats = LeoConstellation(gnss_tles)
+        perfect_tables(locs, f"GPS+GLO+GAL+BDS+QZSS, {len(gnss_tles)} TLEs",
+                       lambda loc, e: tle_points(loc, e, gnss_sats, tle_start_s), leo, args, sm, summary)
 
     if not args.no_replay:
         for classifier in ("cn0", "svm"):
             results, accs = [], []
             for loc in locs:
-                sets, acc, margin = classified_point_sets(loc, classifier, nav, every)
+                sets, acc, margin = classified_point_sets(loc, classifier, nav, args.every)
                 accs.append(acc)
                 results.append(score(loc, sets, sm))
-            summary[f"GNSS, single epoch, {classifier} classification"] = print_table(
-                f"4. GNSS only, single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7), "
+            summary[f"GNSS (simulated, {args.sim_systems}), single epoch, {classifier} classification"] = print_table(
+                f"4. GNSS only (simulated, {args.sim_systems}), single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7), "
                 f"label margin {margin:g}; classification accuracy of the sky table per location: "
                 + ", ".join(f"{l.name} {a * 100:.1f} %" for l, a in zip(locs, accs)), locs, results, sm)
 
@@ -270,6 +294,9 @@ def main() -> int:
     ap.add_argument("--tle", nargs="*", default=[str(tle_dir / n) for n in DEFAULT_TLES],
                     help="LEO element sets (default: the 2024 CelesTrak set of paper 001's constellations); "
                          "none: skip the LEO table")
+    ap.add_argument("--gnss-tle", nargs="*", default=[str(tle_dir / "gnss.txt")],
+                    help="GNSS element sets for the multi-GNSS sky of tables 1–3b (default: the 2024 CelesTrak "
+                         "GNSS set; its GPS, GLONASS, Galileo, BeiDou and QZSS satellites); none: skip")
     ap.add_argument("--tle-time", default="2024-07-16T12:00:00Z", help="UTC of the LEO sky at each scenario start")
     ap.add_argument("--tle-max", type=int, default=200, help="LEO points per epoch (as skyvis-stream --tle-max)")
     ap.add_argument("--leo-every", type=int, default=10, help="LEO points every N seconds when accumulating")
@@ -289,6 +316,8 @@ def main() -> int:
         print(f"eval_skymask: error: {exc}", file=sys.stderr)
         return 2
     nav = [str(p) for p in scenario.ephemeris]
+    names = {"G": "GPS", "R": "GLO", "E": "GAL", "C": "BDS", "J": "QZSS"}
+    args.sim_systems = "+".join(names.get(c, c) for c in scenario.systems)
     with tempfile.TemporaryDirectory() as tmp:
         if args.sim:
             truth = sorted(Path(args.sim).glob("*.truth.jsonl"))

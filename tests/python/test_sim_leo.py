@@ -237,6 +237,17 @@ def test_celestrak_files_load_and_dedupe():
     assert all(t.name for t in gnss)
 
 
+@needs_celestrak
+def test_receiver_gnss_is_celestraks_constellation_groups_plus_qzss():
+    """The name filter picks from gnss.txt exactly CelesTrak's own GPS, GLONASS, Galileo and
+    BeiDou groups plus the four QZSS satellites, and none of its SBAS or NavIC satellites."""
+    picked = {t.catalog_number for t in leo.receiver_gnss(leo.load_tles(CELESTRAK / "gnss.txt"))}
+    groups = {t.catalog_number for t in leo.load_tles(
+        [CELESTRAK / f for f in ("gps-operational.txt", "glonass.txt", "galileo.txt", "beidou.txt")])}
+    qzss = {t.catalog_number for t in leo.load_tles(CELESTRAK / "gnss.txt") if "QZS" in t.name}
+    assert len(qzss) == 4 and picked == groups | qzss
+
+
 def _with_checksum(line):
     return line[:68] + str(leo.tle_checksum(line))
 

@@ -149,6 +149,16 @@ def load_tles(paths: Union[str, Path, Iterable[Union[str, Path]]]) -> list[Tle]:
     return list(by_number.values())
 
 
+# CelesTrak names (gnss.txt) of the satellites a multi-GNSS receiver such as the u-blox F9 ranges
+# to: GPS, GLONASS ("COSMOS"), Galileo ("(PRN Exx)"), BeiDou and QZSS; not SBAS, not NavIC.
+_RECEIVER_GNSS_NAME = re.compile(r"^(GPS |COSMOS |BEIDOU|QZS-)|\(PRN E\d+\)")
+
+
+def receiver_gnss(tles: Iterable[Tle]) -> list[Tle]:
+    """The GPS, GLONASS, Galileo, BeiDou and QZSS element sets of a CelesTrak GNSS file, by name."""
+    return [t for t in tles if _RECEIVER_GNSS_NAME.search(t.name)]
+
+
 def gps_to_utc_jd(week: int, tow_s, leap_s: float = DEFAULT_LEAP_S) -> tuple[np.ndarray, np.ndarray]:
     """UTC Julian date split as (whole day + 0.5, fraction [day]) of GPS week / time of week [s].
 
