@@ -69,6 +69,8 @@ void bind_skymask(py::module_& m) {
         d["building_selected"] = info.building_selected;
         d["sky_virtual"] = info.sky_virtual;
         d["building_virtual"] = info.building_virtual;
+        d["sky_satisfied"] = info.sky_satisfied;
+        d["building_satisfied"] = info.building_satisfied;
         d["sky_default"] = info.sky_default;
         d["building_default"] = info.building_default;
         d["scene_weight"] = info.scene_weight;

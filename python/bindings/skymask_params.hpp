@@ -30,6 +30,7 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.ele_bias_deg = d["ele_bias_deg"].cast<float>();
   p.adjusted_weight = d["adjusted_weight"].cast<float>();
   p.rectify_iterations = d["rectify_iterations"].cast<int>();
+  p.envelope_passes = d["envelope_passes"].cast<int>();
   p.dense_points = d["dense_points"].cast<int>();
   p.dense_window_deg = d["dense_window_deg"].cast<float>();
   p.dense_p = d["dense_p"].cast<double>();

@@ -193,6 +193,8 @@ class Engine:
             raise ValueError(f"skymask must be one of {', '.join(SKYMASK_METHODS)}, not {method!r}")
         if method == "off" and params:
             raise ValueError("skymask parameters given with skymask off")
+        if method in ("spline", "svm"):
+            sm.check_params(method, params or {})
         spline = sm._params(sm.SPLINE_DEFAULTS, (params or {}) if method == "spline" else {}, "spline")
         svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params

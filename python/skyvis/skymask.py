@@ -23,7 +23,7 @@ METHODS = ("spline", "svm", "naive")
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
                        sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
-                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5,
+                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5, envelope_passes=3,
                        # From dense_points points on (GNSS + LEO), these replace the values above.
                        dense_points=200, dense_window_deg=5.0, dense_p=1e-4, dense_scene_weight=0.0,
                        dense_ele_bias_deg=6.0, dense_adjusted_weight=10.0, dense_rectify_iterations=50)
@@ -68,6 +68,26 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
         except (TypeError, ValueError):
             raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
     return out
+
+
+# The spline's dense_* values replace these when in effect (SplineEstimator::effective_params).
+_DENSE_REPLACES = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations")
+
+
+def check_params(method: str, params: dict) -> None:
+    """ValueError naming the given parameters when the core rejects the values of `method`'s
+    parameters (ranges live in the C++ estimators; an estimate of no points checks them), the
+    spline's dense_* set included."""
+    given = ", ".join(f"{k}={v}" for k, v in params.items()) or "the defaults"
+    trials = [params]
+    if method == "spline":
+        full = _params(SPLINE_DEFAULTS, params, method)
+        trials.append({**params, **{k: full["dense_" + k] for k in _DENSE_REPLACES}})
+    for trial in trials:
+        try:
+            estimate([], [], [], method=method, **trial)
+        except ValueError:
+            raise ValueError(f"{method} skymask parameters out of range ({given})") from None
 
 
 def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: bool = False,

@@ -18,13 +18,18 @@ float outline_weight(bool sky, float el, float k) {
   return k * std::sqrt(sky ? 1.0f - f : f);
 }
 
-/// Boundary value at azimuth az [deg] from the 1° grid (element i at azimuth i+1°), linear.
-float boundary_at(const float* mask, float az) {
+/// Linear interpolation at azimuth az [deg] of 1° grid values value(j) (element j at azimuth j+1°).
+template <class Value>
+float grid_at(const Value& value, float az) {
   double u = std::fmod(static_cast<double>(az) - 1.0, 360.0);
   if (u < 0.0) u += 360.0;
   const std::size_t j0 = static_cast<std::size_t>(u) % kSkymaskBins, j1 = (j0 + 1) % kSkymaskBins;
   const float t = static_cast<float>(u - std::floor(u));
-  return (1.0f - t) * mask[j0] + t * mask[j1];
+  return (1.0f - t) * value(j0) + t * value(j1);
+}
+
+float boundary_at(const float* mask, float az) {
+  return grid_at([mask](std::size_t j) { return mask[j]; }, az);
 }
 
 bool params_valid(const SplineParams& p) {
@@ -32,7 +37,8 @@ bool params_valid(const SplineParams& p) {
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
-         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 && p.rectify_iterations <= 100;
+         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 &&
+         p.rectify_iterations <= 100 && p.envelope_passes >= 0 && p.envelope_passes <= 100;
 }
 
 }  // namespace
@@ -87,6 +93,39 @@ std::size_t SplineEstimator::add_gap_points(PeriodicSpline& spline, const SkyPoi
   return added;
 }
 
+Status SplineEstimator::fit_outline(PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                    const SplineParams& params, std::size_t n_selected, SplineInfo& info) {
+  spline.reset();
+  for (std::size_t i = 0; i < n_selected; ++i) {
+    if (!fitted_[i]) continue;
+    const SkyPoint& p = points[selected_[i]];
+    spline.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
+  }
+  const std::size_t virtual_points = add_gap_points(spline, points, sky, params, n_selected);
+  (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
+  return spline.solve(params.p);
+}
+
+std::size_t SplineEstimator::drop_satisfied_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                                   const SplineParams& params, std::size_t n_selected,
+                                                   std::size_t n_fitted) {
+  // A LOS satellite more than ele_bias above the sky outline (a NLOS one more than ele_bias
+  // below the building outline) is a bound the outline already meets: it only pulls the outline
+  // outward, away from its tighter neighbours. At least min_selected satellites stay in the fit.
+  std::size_t dropped = 0;
+  const auto outline_value = [&spline](std::size_t j) { return spline.value(j); };
+  for (std::size_t i = 0; i < n_selected; ++i) {
+    if (!fitted_[i] || n_fitted - dropped <= static_cast<std::size_t>(params.min_selected)) continue;
+    const SkyPoint& p = points[selected_[i]];
+    const float v = grid_at(outline_value, p.azimuth_deg);
+    if (sky ? p.elevation_deg > v + params.ele_bias_deg : p.elevation_deg < v - params.ele_bias_deg) {
+      fitted_[i] = false;
+      ++dropped;
+    }
+  }
+  return dropped;
+}
+
 Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n_points, bool sky,
                                 const SplineParams& params, float* out, SplineInfo& info) {
   const std::size_t selected = select(points, n_points, sky, params);
@@ -94,19 +133,24 @@ Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, 
   const float fallback = sky ? params.no_sky_deg : params.building_default_deg;
   bool use_default = selected < static_cast<std::size_t>(params.min_selected);
   if (!use_default) {
-    spline.reset();
-    for (std::size_t i = 0; i < selected; ++i) {
-      const SkyPoint& p = points[selected_[i]];
-      spline.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
+    for (std::size_t i = 0; i < selected; ++i) fitted_[i] = true;
+    std::size_t fitted = selected, satisfied = 0;
+    for (int pass = 0;; ++pass) {
+      const Status st = fit_outline(spline, points, sky, params, selected, info);
+      if (st == Status::InvalidArgument) {
+        use_default = true;  // every selected satellite has weight 0 (LOS at the zenith, NLOS at 0°)
+        break;
+      }
+      if (st != Status::Ok) return st;
+      if (pass >= params.envelope_passes) break;
+      const std::size_t dropped = drop_satisfied_bounds(spline, points, sky, params, selected, fitted);
+      if (dropped == 0) break;
+      fitted -= dropped;
+      satisfied += dropped;
     }
-    const std::size_t virtual_points = add_gap_points(spline, points, sky, params, selected);
-    (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
-    const Status st = out != nullptr ? spline.solve(params.p, out) : spline.solve(params.p);
-    if (st == Status::InvalidArgument) {
-      use_default = true;  // every selected satellite has weight 0 (LOS at the zenith, NLOS at 0°)
-    } else if (st != Status::Ok) {
-      return st;
-    }
+    (sky ? info.sky_satisfied : info.building_satisfied) = static_cast<std::uint16_t>(satisfied);
+    if (!use_default && out != nullptr)
+      for (std::size_t j = 0; j < kSkymaskBins; ++j) out[j] = spline.value(j);
   }
   (sky ? info.sky_default : info.building_default) = use_default;
   if (out == nullptr) return Status::Ok;  // the outline stays in the spline (PeriodicSpline::value)

@@ -72,6 +72,24 @@ def test_svm_estimate_follows_the_skyline():
     assert np.corrcoef(est, SKYLINE)[0, 1] > 0.6
 
 
+def test_spline_outlines_are_envelopes_of_their_bounds():
+    """A flat 30° skyline bracketed every 10° by LOS at 33° and NLOS at 27°, except one window
+    whose only LOS is at 80° and one whose only NLOS is at 2°: bounds that say little. The
+    envelope passes take them out of their outline's fit, so the mask stays at 30° there; the
+    paper's single fit lets them pull the outlines (and the mask) outward."""
+    az = np.arange(5.0, 360.0, 10.0)
+    los_el = np.full(az.size, 33.0)
+    los_el[9] = 80.0  # the window 90°–100°
+    nlos_el = np.full(az.size, 27.0)
+    nlos_el[27] = 2.0  # the window 270°–280°
+    points = (np.r_[az, az + 2.0], np.r_[los_el, nlos_el], np.r_[np.ones(az.size, bool), np.zeros(az.size, bool)])
+    mask, info = sm.estimate(*points, method="spline", info=True)
+    assert info["sky_satisfied"] == 1 and info["building_satisfied"] == 1
+    assert np.max(np.abs(mask - 30.0)) < 0.5
+    single = sm.estimate(*points, method="spline", envelope_passes=0)
+    assert single[94] > 33.0 and single[276] < 29.0  # 95°: pulled up; 277°: pulled down
+
+
 @pytest.mark.parametrize("method", ["spline", "svm", "naive"])
 def test_azimuth_is_circular(method):
     # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°

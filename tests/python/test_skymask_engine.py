@@ -132,9 +132,12 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
     assert rec["skymask_uncertain"] >= 0
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
                 ["--truth", tmp_path / "missing.jsonl"], ["--skymask-label-margin", "-2"],
-                ["--skymask-label-margin", "nan"]):
+                ["--skymask-label-margin", "nan"], ["--skymask-param", "p=-1"],
+                ["--skymask-param", "envelope_passes=-1"], ["--skymask-param", "dense_p=2"],
+                ["--skymask", "svm", "--skymask-param", "C=0"]):
         r = run_cli(BUNDLED_LOG, *bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
+        assert r.stdout == "", bad  # rejected before any epoch
 
 
 def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):

@@ -11,6 +11,10 @@
 /// 2. Building outline from NLOS (and non-tracked) satellites: the highest per window, the same
 ///    gap rules with `building_default_deg` (5°), w = k·sqrt(el/90) (eq. 4); fewer than
 ///    `min_selected` → `building_default_deg` everywhere.
+///    Both outlines are then refitted as envelopes (`envelope_passes`, beyond the paper): a
+///    satellite is a bound of the boundary, not a sample of it, so one the fitted outline
+///    already meets by more than ele_bias (LOS above the sky outline, NLOS below the building
+///    outline) leaves the fit.
 /// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los
 ///    or the constant `scene_weight`.
 /// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
@@ -51,6 +55,11 @@ struct SplineParams {
   float ele_bias_deg = 3.0f;         ///< eq. 7 (paper: 3°)
   float adjusted_weight = 3.0f;      ///< rectification: adjusted points weigh 3× (paper)
   int rectify_iterations = 5;        ///< refits at most (0: no rectification)
+  /// Outlines as envelopes of their bounds (beyond paper 000, DESIGN.md): after each fit, selected
+  /// satellites more than ele_bias_deg beyond the outline on their own side (LOS above the sky
+  /// outline, NLOS below the building outline) leave the fit, at most this many refits (0: the
+  /// paper's single fit). Chosen on the training sites.
+  int envelope_passes = 3;
 
   /// Dense point sets (GNSS + LEO): from `dense_points` points on (0: never) the dense_* values
   /// replace window_deg, p, scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations.
@@ -73,6 +82,7 @@ struct SplineInfo {
   std::uint16_t los = 0, nlos = 0;                    ///< input points
   std::uint16_t sky_selected = 0, building_selected = 0;
   std::uint16_t sky_virtual = 0, building_virtual = 0;
+  std::uint16_t sky_satisfied = 0, building_satisfied = 0;  ///< bounds the envelope passes dropped
   bool sky_default = false, building_default = false;  ///< too few selected: the default outline
   float scene_weight = 0;                              ///< w of eq. 6 (inf when no LOS)
   std::uint8_t rectify_passes = 0;
@@ -101,12 +111,21 @@ class SplineEstimator {
   [[nodiscard]] Status outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n, bool sky,
                                const SplineParams& params, float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
+  /// Eq. 2 on the selected satellites still in the fit (fitted_) plus Table 2's virtual points;
+  /// the outline stays in the spline.
+  [[nodiscard]] Status fit_outline(PeriodicSpline& spline, const SkyPoint* points, bool sky, const SplineParams& params,
+                                   std::size_t n_selected, SplineInfo& info);
+  /// Takes the bounds the fitted outline already meets out of fitted_; returns how many.
+  std::size_t drop_satisfied_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                    const SplineParams& params, std::size_t n_selected, std::size_t n_fitted);
   std::size_t add_gap_points(PeriodicSpline& spline, const SkyPoint* points, bool sky, const SplineParams& params,
                              std::size_t n_selected);
 
   /// The selected satellites of one outline (indices into the points; one per window, window
   /// ≥ 1°), ascending azimuth.
   std::uint16_t selected_[kSkymaskBins] = {};
+  /// Whether selected_[i] is still in the outline's fit (the envelope passes drop bounds).
+  bool fitted_[kSkymaskBins] = {};
 };
 
 }  // namespace skyvis::skymask
