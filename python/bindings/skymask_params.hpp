@@ -31,7 +31,6 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.adjusted_weight = d["adjusted_weight"].cast<float>();
   p.rectify_iterations = d["rectify_iterations"].cast<int>();
   p.envelope_passes = d["envelope_passes"].cast<int>();
-  p.support_deg = d["support_deg"].cast<float>();
   p.dense_points = d["dense_points"].cast<int>();
   p.dense_window_deg = d["dense_window_deg"].cast<float>();
   p.dense_p = d["dense_p"].cast<double>();
@@ -39,7 +38,6 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.dense_ele_bias_deg = d["dense_ele_bias_deg"].cast<float>();
   p.dense_adjusted_weight = d["dense_adjusted_weight"].cast<float>();
   p.dense_rectify_iterations = d["dense_rectify_iterations"].cast<int>();
-  p.dense_support_deg = d["dense_support_deg"].cast<float>();
   return p;
 }
 

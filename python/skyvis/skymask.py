@@ -23,11 +23,10 @@ METHODS = ("spline", "svm", "naive")
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
                        sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
-                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5, envelope_passes=3, support_deg=20.0,
+                       ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5, envelope_passes=3,
                        # From dense_points points on (GNSS + LEO), these replace the values above.
                        dense_points=200, dense_window_deg=5.0, dense_p=1e-4, dense_scene_weight=0.0,
-                       dense_ele_bias_deg=6.0, dense_adjusted_weight=10.0, dense_rectify_iterations=50,
-                       dense_support_deg=0.0)
+                       dense_ele_bias_deg=6.0, dense_adjusted_weight=10.0, dense_rectify_iterations=50)
 #: Paper 001 parameters (skymask/svm_estimator.hpp).
 #: sigma_deg 0: adapted to the point count N, clamp(20°·(40/N)^⅓, 12°, 20°); anchor_step_deg 0:
 #: 15° below 150 points, 30° from 150.
@@ -72,8 +71,7 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
 
 
 # The spline's dense_* values replace these when in effect (SplineEstimator::effective_params).
-_DENSE_REPLACES = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations",
-                   "support_deg")
+_DENSE_REPLACES = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations")
 
 
 def check_params(method: str, params: dict) -> None:

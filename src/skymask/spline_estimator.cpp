@@ -38,8 +38,7 @@ bool params_valid(const SplineParams& p) {
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
          p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 &&
-         p.rectify_iterations <= 100 && p.envelope_passes >= 0 && p.envelope_passes <= 100 &&
-         p.support_deg >= 0.0f && p.support_deg <= 180.0f;
+         p.rectify_iterations <= 100 && p.envelope_passes >= 0 && p.envelope_passes <= 100;
 }
 
 }  // namespace
@@ -159,22 +158,6 @@ Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, 
   return Status::Ok;
 }
 
-void SplineEstimator::mark_support(const SkyPoint* points, std::size_t n, float support_deg) {
-  // Each satellite marks the bins (azimuth j+1°) within ±support_deg: O(n · support) instead of
-  // a distance per bin and satellite.
-  for (std::size_t j = 0; j < kSkymaskBins; ++j) near_[j] = 0;
-  const int reach = static_cast<int>(std::ceil(support_deg)) + 1;
-  for (std::size_t i = 0; i < n; ++i) {
-    const SkyPoint& p = points[i];
-    const int centre = static_cast<int>(std::floor(p.azimuth_deg));  // bin of azimuth centre + 1°
-    for (int d = -reach; d <= reach; ++d) {
-      const int j = ((centre + d - 1) % 360 + 360) % 360;
-      if (azimuth_distance_deg(p.azimuth_deg, static_cast<float>(j + 1)) <= support_deg)
-        near_[j] |= p.los ? kNearLos : kNearNlos;
-    }
-  }
-}
-
 SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t n) {
   SplineParams p = params;
   if (params.dense_points > 0 && n >= static_cast<std::size_t>(params.dense_points)) {
@@ -184,7 +167,6 @@ SplineParams SplineEstimator::effective_params(const SplineParams& params, std::
     p.ele_bias_deg = params.dense_ele_bias_deg;
     p.adjusted_weight = params.dense_adjusted_weight;
     p.rectify_iterations = params.dense_rectify_iterations;
-    p.support_deg = params.dense_support_deg;
   }
   return p;
 }
@@ -215,16 +197,10 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
                   : params.scene_weight > 0 ? params.scene_weight
                                             : static_cast<float>(info.nlos) / static_cast<float>(info.los);
   info.scene_weight = w;
-  const bool supported = params.support_deg > 0.0f;
-  if (supported) mark_support(points, n, params.support_deg);
   for (std::size_t i = 0; i < kSkymaskBins; ++i) {
     if (info.los == 0) continue;  // out holds the sky outline
-    const bool sky_near = !supported || (near_[i] & kNearLos) != 0;
-    const bool building_near = !supported || (near_[i] & kNearNlos) != 0;
-    const float sky = sky_near ? out[i] : params.sky_default_deg;
-    const float bld = building_near ? building(i) : params.building_default_deg;
-    if (info.nlos == 0) out[i] = bld;
-    else out[i] = (sky * w + bld / w) / (w + 1.0f / w);
+    if (info.nlos == 0) out[i] = building(i);
+    else out[i] = (out[i] * w + building(i) / w) / (w + 1.0f / w);
   }
 
   // Eq. 7: refit until the classified satellites lie on their side of the boundary: the

@@ -90,19 +90,6 @@ def test_spline_outlines_are_envelopes_of_their_bounds():
     assert single[94] > 33.0 and single[276] < 29.0  # 95°: pulled up; 277°: pulled down
 
 
-def test_spline_outline_counts_only_near_its_satellites():
-    """LOS at 20° every 10° except 100°–170°, where NLOS at 40° lie instead. At 135° the nearest
-    LOS is 45° away: the sky outline there is no evidence, so the blend takes the sky default,
-    (85° + 40°) / 2 = 62.5°, as eqs. 5–6 with w = 1 give for an unknown upper side. With the
-    outline used everywhere (support_deg 0) the mask hugs the NLOS bound instead."""
-    los_az = np.r_[np.arange(0.0, 91.0, 10.0), np.arange(180.0, 351.0, 10.0)]
-    nlos_az = np.arange(100.0, 171.0, 10.0)
-    points = (np.r_[los_az, nlos_az], np.r_[np.full(los_az.size, 20.0), np.full(nlos_az.size, 40.0)],
-              np.r_[np.ones(los_az.size, bool), np.zeros(nlos_az.size, bool)])
-    assert sm.estimate(*points, method="spline")[134] == pytest.approx(62.5, abs=1.5)
-    assert sm.estimate(*points, method="spline", support_deg=0)[134] < 50.0
-
-
 @pytest.mark.parametrize("method", ["spline", "svm", "naive"])
 def test_azimuth_is_circular(method):
     # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°

@@ -16,8 +16,7 @@
 ///    already meets by more than ele_bias (LOS above the sky outline, NLOS below the building
 ///    outline) leaves the fit.
 /// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los
-///    or the constant `scene_weight`; an outline counts only within ±support_deg of a satellite
-///    of its class, elsewhere its Table 2 default does (beyond the paper).
+///    or the constant `scene_weight`.
 /// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
 ///    it (at most `rectify_iterations` times), refit eq. 2 on b sampled every degree (weight
 ///    k / 10) plus, for every inconsistent satellite, the point ele_bias below (LOS) or above
@@ -61,15 +60,9 @@ struct SplineParams {
   /// outline, NLOS below the building outline) leave the fit, at most this many refits (0: the
   /// paper's single fit). Chosen on the training sites.
   int envelope_passes = 3;
-  /// How far an outline is evidence (beyond paper 000, DESIGN.md): where no LOS satellite lies
-  /// within ±support_deg of an azimuth the sky outline there is sky_default_deg, and where no
-  /// NLOS one does the building outline is building_default_deg (Table 2's no-information values)
-  /// in the blend of eqs. 5–6. 0: the outlines everywhere. Chosen on the training sites.
-  float support_deg = 20.0f;
 
   /// Dense point sets (GNSS + LEO): from `dense_points` points on (0: never) the dense_* values
-  /// replace window_deg, p, scene_weight, ele_bias_deg, adjusted_weight, rectify_iterations and
-  /// support_deg.
+  /// replace window_deg, p, scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations.
   /// LEO points are mostly low and NLOS, so the highest NLOS per window lies far below the
   /// boundary; eq. 6's ratio then favours the (nearly unbiased) sky outline, and a stiffer,
   /// longer rectification pulls the rest into place. Chosen on the training sites (DESIGN.md):
@@ -82,9 +75,6 @@ struct SplineParams {
   float dense_ele_bias_deg = 6.0f;
   float dense_adjusted_weight = 10.0f;
   int dense_rectify_iterations = 50;
-  /// LEO points are mostly low and NLOS: many azimuths have no LOS within 20°, and the sky
-  /// default there lifts the boundary (training sites: 7.4 → 7.8° with 20°).
-  float dense_support_deg = 0.0f;
 };
 
 /// What an estimate used (for tables and debugging).
@@ -136,10 +126,6 @@ class SplineEstimator {
   std::uint16_t selected_[kSkymaskBins] = {};
   /// Whether selected_[i] is still in the outline's fit (the envelope passes drop bounds).
   bool fitted_[kSkymaskBins] = {};
-  /// Per 1° bin: kNearLos | kNearNlos when a satellite of that class lies within ±support_deg.
-  std::uint8_t near_[kSkymaskBins] = {};
-  static constexpr std::uint8_t kNearLos = 1, kNearNlos = 2;
-  void mark_support(const SkyPoint* points, std::size_t n, float support_deg);
 };
 
 }  // namespace skyvis::skymask
