@@ -1,0 +1,86 @@
+"""Write scenarios/validation_random.toml: random outdoor points of the Shibuya model, neither
+surveyed training sites nor evaluation points, at a third time of day — a validation set for
+estimator changes chosen on the training sites, so that the ten evaluation points stay unseen.
+
+    python tools/make_validation_scenario.py [--points 20] [--seed 2026]
+
+Points are drawn uniformly over the inner 80 % of the model's extent (its rim is open on one
+side, where the model ends) at 1.5 m above ground, and kept when outside every building, not
+under a bridge or overhang (all 90°) and with a true sky visibility of at least 5 %.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+GPKG = "../../shared/data/buildings/shibuya_plateau/phase2_geometry_buildings.gpkg"
+EPHEMERIS = ("../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19n",
+             "../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19b")
+
+
+def draw(city, n: int, rng) -> list:
+    from skyvis.sim.city import sky_visibility
+
+    x0, y0, x1, y1 = city.extent_enu()
+    cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, 0.4 * (x1 - x0), 0.4 * (y1 - y0)
+    points = []
+    while len(points) < n:
+        e, nm = cx + rng.uniform(-hx, hx), cy + rng.uniform(-hy, hy)
+        try:
+            mask = city.skymask_enu(e, nm, 1.5)
+        except ValueError:  # inside a building
+            continue
+        vis = sky_visibility(mask)
+        if vis >= 0.05:
+            lat, lon = city.to_geodetic(e, nm)
+            points.append((float(lat), float(lon), vis))
+    return points
+
+
+def main() -> int:
+    from skyvis.sim.city import City
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--points", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("-o", "--output", default=str(ROOT / "scenarios" / "validation_random.toml"))
+    args = ap.parse_args()
+    gpkg = (ROOT / "scenarios" / GPKG).resolve()
+    if not gpkg.is_file():
+        print(f"make_validation_scenario: error: {gpkg} not found", file=sys.stderr)
+        return 2
+    city = City.from_geopackage(gpkg)
+    points = draw(city, args.points, np.random.default_rng(args.seed))
+    lines = [
+        "# Validation set for skymask estimator choices (written by tools/make_validation_scenario.py",
+        f"# --points {args.points} --seed {args.seed}): random outdoor points of the Shibuya model, outside",
+        "# buildings, neither the surveyed training sites (classifier_train_a/_b) nor the ten evaluation",
+        "# points (shibuya10), at 03:00 GPS time (training: 08:00 and 18:00, evaluation: 12:00), 5 min each.",
+        "[scenario]",
+        'name = "validation_random"',
+        f'ephemeris = ["{EPHEMERIS[0]}",',
+        f'             "{EPHEMERIS[1]}"]',
+        "start = { week = 2051, tow = 10800.0 }",
+        "duration_s = 300",
+        "rate_hz = 1",
+        'systems = "GC"',
+        f"seed = {args.seed}",
+        "",
+        "[city]",
+        f'geopackage = "{GPKG}"',
+    ]
+    for k, (lat, lon, vis) in enumerate(points, 1):
+        lines += ["", "[[points]]", f'name = "R{k:02d}"  # true sky visibility {vis * 100:.1f} %',
+                  f"lat = {lat!r}", f"lon = {lon!r}", "height_above_ground_m = 1.5"]
+    Path(args.output).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"{args.output}: {len(points)} points, sky visibility "
+          f"{min(p[2] for p in points) * 100:.0f}–{max(p[2] for p in points) * 100:.0f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
