@@ -249,14 +249,15 @@ def evaluate(truth_files, args, nav) -> None:
         leo_sats = LeoConstellation(load_tles(args.tle))
         leo = lambda loc, e: tle_points(loc, e, leo_sats, tle_start_s, args.tle_max)  # noqa: E731
 
+    # The sky a multi-GNSS receiver sees: every GPS, GLONASS, Galileo, BeiDou and QZSS satellite
+    # of the element sets at --tle-time, visibility against the true skymask.
+    gnss_tles = receiver_gnss(load_tles(args.gnss_tle)) if args.gnss_tle else []
+    gnss_sats = LeoConstellation(gnss_tles)
+
     # The simulator's sky: the satellites of the scenario's broadcast ephemerides, with the
     # visibility its ray tracing gave.
     perfect_tables(locs, "simulated, " + args.sim_systems, lambda loc, e: truth_points(e), leo, args, sm, summary)
-    if args.gnss_tle:
-        # The sky a multi-GNSS receiver sees: every GPS, GLONASS, Galileo, BeiDou and QZSS
-        # satellite of the element sets at --tle-time, visibility against the true skymask.
-        gnss_tles = receiver_gnss(load_tles(args.gnss_tle))
-        gnss_sats = LeoConstellation(gnss_tles)
+    if gnss_tles:
         perfect_tables(locs, f"GPS+GLO+GAL+BDS+QZSS, {len(gnss_tles)} TLEs",
                        lambda loc, e: tle_points(loc, e, gnss_sats, tle_start_s), leo, args, sm, summary)
 
@@ -329,7 +330,11 @@ def main() -> int:
         if not truth:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
-        evaluate(truth, args, nav)
+        try:
+            evaluate(truth, args, nav)
+        except (OSError, ValueError) as exc:  # a missing or malformed TLE, truth or log file
+            print(f"eval_skymask: error: {exc}", file=sys.stderr)
+            return 2
     return 0
 
 
