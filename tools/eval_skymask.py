@@ -235,23 +235,22 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
             "classification", locs, results, sm)
 
 
-def evaluate(truth_files, args, nav) -> None:
+def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
     import skyvis.skymask as sm
     from skyvis.gpstime import parse_utc, utc_to_gps
-    from skyvis.sim.leo import LeoConstellation, load_tles, receiver_gnss
+    from skyvis.sim.leo import LeoConstellation
 
     locs = [Location(p) for p in truth_files]
     summary = {}
     week, tow = utc_to_gps(parse_utc(args.tle_time), 18)
     tle_start_s = week * 604800.0 + tow
     leo = None
-    if args.tle:
-        leo_sats = LeoConstellation(load_tles(args.tle))
+    if leo_tles:
+        leo_sats = LeoConstellation(leo_tles)
         leo = lambda loc, e: tle_points(loc, e, leo_sats, tle_start_s, args.tle_max)  # noqa: E731
 
     # The sky a multi-GNSS receiver sees: every GPS, GLONASS, Galileo, BeiDou and QZSS satellite
     # of the element sets at --tle-time, visibility against the true skymask.
-    gnss_tles = receiver_gnss(load_tles(args.gnss_tle)) if args.gnss_tle else []
     gnss_sats = LeoConstellation(gnss_tles)
 
     # The simulator's sky: the satellites of the scenario's broadcast ephemerides, with the
@@ -330,11 +329,22 @@ def main() -> int:
         if not truth:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
+        # Every input file is read or found before the first table.
+        from skyvis.sim.leo import load_tles, receiver_gnss
+
         try:
-            evaluate(truth, args, nav)
-        except (OSError, ValueError) as exc:  # a missing or malformed TLE, truth or log file
+            leo_tles = load_tles(args.tle) if args.tle else []
+            gnss_tles = receiver_gnss(load_tles(args.gnss_tle)) if args.gnss_tle else []
+        except (OSError, ValueError) as exc:
             print(f"eval_skymask: error: {exc}", file=sys.stderr)
             return 2
+        needed = [] if args.no_replay else nav + [str(t).replace(".truth.jsonl", ".ubx") for t in truth]
+        missing = [p for p in needed if not Path(p).is_file()]
+        if missing:
+            print(f"eval_skymask: error: {missing[0]} not found (the replay tables need the logs and "
+                  "navigation files; --no-replay skips them)", file=sys.stderr)
+            return 2
+        evaluate(truth, args, nav, leo_tles, gnss_tles)
     return 0
 
 

@@ -5,7 +5,8 @@ estimator changes chosen on the training sites, so that the ten evaluation point
     python tools/make_validation_scenario.py [--points 20] [--seed 2026]
 
 Points are drawn uniformly over the inner 80 % of the model's extent (its rim is open on one
-side, where the model ends) at 1.5 m above ground, and kept when outside every building, not
+side, where the model ends) at 1.5 m above ground, and kept when more than 25 m from every
+training site and evaluation point, outside every building, not
 under a bridge or overhang (all 90°) and with a true sky visibility of at least 5 %.
 """
 from __future__ import annotations
@@ -22,14 +23,29 @@ EPHEMERIS = ("../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19n",
              "../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19b")
 
 
+SEEN = ("classifier_train_a.toml", "shibuya10.toml")  # training sites, evaluation points
+MIN_DISTANCE_M = 25.0
+
+
+def seen_points_enu(city) -> np.ndarray:
+    from skyvis.sim import scenario
+
+    pts = [p for name in SEEN for p in scenario.load(ROOT / "scenarios" / name).points]
+    return np.array([city.to_enu(p.lat_deg, p.lon_deg) for p in pts], dtype=float)
+
+
 def draw(city, n: int, rng) -> list:
     from skyvis.sim.city import sky_visibility
+
+    seen = seen_points_enu(city)
 
     x0, y0, x1, y1 = city.extent_enu()
     cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, 0.4 * (x1 - x0), 0.4 * (y1 - y0)
     points = []
     while len(points) < n:
         e, nm = cx + rng.uniform(-hx, hx), cy + rng.uniform(-hy, hy)
+        if np.min(np.hypot(seen[:, 0] - e, seen[:, 1] - nm)) <= MIN_DISTANCE_M:
+            continue
         try:
             mask = city.skymask_enu(e, nm, 1.5)
         except ValueError:  # inside a building

@@ -70,24 +70,31 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     return out
 
 
-# The spline's dense_* values replace these when in effect (SplineEstimator::effective_params).
-_DENSE_REPLACES = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations")
+def _svm_params(given: dict) -> dict:
+    p = _params(SVM_DEFAULTS, given, "svm")
+    if p["readout"] not in SVM_READOUTS:
+        raise ValueError(f"svm readout must be one of {', '.join(SVM_READOUTS)}, not {p['readout']!r}")
+    return p
 
 
 def check_params(method: str, params: dict) -> None:
-    """ValueError naming the given parameters when the core rejects the values of `method`'s
-    parameters (ranges live in the C++ estimators; an estimate of no points checks them), the
-    spline's dense_* set included."""
-    given = ", ".join(f"{k}={v}" for k, v in params.items()) or "the defaults"
-    trials = [params]
-    if method == "spline":
-        full = _params(SPLINE_DEFAULTS, params, method)
-        trials.append({**params, **{k: full["dense_" + k] for k in _DENSE_REPLACES}})
-    for trial in trials:
+    """ValueError for parameters of `method` ("spline" or "svm") that the core would reject in
+    some epoch: unknown names and non-numbers as :func:`estimate` reports them, then values out
+    of range (the ranges live in the C++ estimators), tried on no points and on as many as the
+    engine passes (the spline's dense_* values, the SVM's point capacity)."""
+    if method == "svm":
+        _svm_params(params)
+    else:
+        _params(SPLINE_DEFAULTS, params, method)
+    n = _core.MAX_SKYMASK_POINTS
+    k = np.arange(n)
+    el = 5.0 + 80.0 * ((k * 0.6180339887) % 1.0)  # spread over the sky, both classes
+    for az, el_deg, los in (([], [], []), (360.0 * k / n, el, el > 45.0)):
         try:
-            estimate([], [], [], method=method, **trial)
+            estimate(az, el_deg, los, method=method, **params)
         except ValueError:
-            raise ValueError(f"{method} skymask parameters out of range ({given})") from None
+            given = ", ".join(f"{key}={value}" for key, value in params.items()) or "the defaults"
+            raise ValueError(f"{method} skymask parameters out of range or over the core's capacity ({given})") from None
 
 
 def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: bool = False,
@@ -103,9 +110,7 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
         p = _params(SPLINE_DEFAULTS, params, method)
         mask, details = _core.skymask_spline(az, el, lo, p)
     elif method == "svm":
-        p = _params(SVM_DEFAULTS, params, method)
-        if p["readout"] not in SVM_READOUTS:
-            raise ValueError(f"svm readout must be one of {', '.join(SVM_READOUTS)}, not {p['readout']!r}")
+        p = _svm_params(params)
         mask, details = _core.skymask_svm(az, el, lo, p)
     elif method == "naive":
         p = _params(NAIVE_DEFAULTS, params, method)

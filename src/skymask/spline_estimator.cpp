@@ -101,27 +101,45 @@ Status SplineEstimator::fit_outline(PeriodicSpline& spline, const SkyPoint* poin
     const SkyPoint& p = points[selected_[i]];
     spline.add(p.azimuth_deg, p.elevation_deg, outline_weight(sky, p.elevation_deg, params.k));
   }
+  // Table 2's gaps stay those of all selected satellites: a dropped one is a bound the outline
+  // met, not a hole; gaps between the satellites that stay would put the no-information
+  // defaults where a bound was seen (synthetic skies: 7.2° → 10.5° with 3 passes).
   const std::size_t virtual_points = add_gap_points(spline, points, sky, params, n_selected);
   (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
   return spline.solve(params.p);
 }
 
-std::size_t SplineEstimator::drop_satisfied_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
-                                                   const SplineParams& params, std::size_t n_selected,
-                                                   std::size_t n_fitted) {
+std::size_t SplineEstimator::drop_loosest_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                                 const SplineParams& params, std::size_t n_selected,
+                                                 std::size_t n_fitted) {
   // A LOS satellite more than ele_bias above the sky outline (a NLOS one more than ele_bias
   // below the building outline) is a bound the outline already meets: it only pulls the outline
-  // outward, away from its tighter neighbours. At least min_selected satellites stay in the fit.
-  std::size_t dropped = 0;
+  // outward, away from its tighter neighbours. The loosest go first while more than min_selected
+  // stay, and never the last one with a weight (eq. 2 needs one).
   const auto outline_value = [&spline](std::size_t j) { return spline.value(j); };
-  for (std::size_t i = 0; i < n_selected; ++i) {
-    if (!fitted_[i] || n_fitted - dropped <= static_cast<std::size_t>(params.min_selected)) continue;
-    const SkyPoint& p = points[selected_[i]];
-    const float v = grid_at(outline_value, p.azimuth_deg);
-    if (sky ? p.elevation_deg > v + params.ele_bias_deg : p.elevation_deg < v - params.ele_bias_deg) {
-      fitted_[i] = false;
-      ++dropped;
+  const auto weighted = [&](std::size_t i) {
+    return outline_weight(sky, points[selected_[i]].elevation_deg, params.k) > 0.0f;
+  };
+  std::size_t n_weighted = 0;
+  for (std::size_t i = 0; i < n_selected; ++i) n_weighted += fitted_[i] && weighted(i);
+  std::size_t dropped = 0;
+  while (n_fitted - dropped > static_cast<std::size_t>(params.min_selected)) {
+    std::size_t loosest = n_selected;
+    float most = params.ele_bias_deg;
+    for (std::size_t i = 0; i < n_selected; ++i) {
+      if (!fitted_[i] || (n_weighted == 1 && weighted(i))) continue;
+      const SkyPoint& p = points[selected_[i]];
+      const float v = grid_at(outline_value, p.azimuth_deg);
+      const float excess = sky ? p.elevation_deg - v : v - p.elevation_deg;
+      if (excess > most) {
+        most = excess;
+        loosest = i;
+      }
     }
+    if (loosest == n_selected) break;
+    n_weighted -= weighted(loosest);
+    fitted_[loosest] = false;
+    ++dropped;
   }
   return dropped;
 }
@@ -134,7 +152,7 @@ Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, 
   bool use_default = selected < static_cast<std::size_t>(params.min_selected);
   if (!use_default) {
     for (std::size_t i = 0; i < selected; ++i) fitted_[i] = true;
-    std::size_t fitted = selected, satisfied = 0;
+    std::size_t fitted = selected;
     for (int pass = 0;; ++pass) {
       const Status st = fit_outline(spline, points, sky, params, selected, info);
       if (st == Status::InvalidArgument) {
@@ -143,12 +161,11 @@ Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, 
       }
       if (st != Status::Ok) return st;
       if (pass >= params.envelope_passes) break;
-      const std::size_t dropped = drop_satisfied_bounds(spline, points, sky, params, selected, fitted);
+      const std::size_t dropped = drop_loosest_bounds(spline, points, sky, params, selected, fitted);
       if (dropped == 0) break;
+      (sky ? info.sky_satisfied : info.building_satisfied) += static_cast<std::uint16_t>(dropped);
       fitted -= dropped;
-      satisfied += dropped;
     }
-    (sky ? info.sky_satisfied : info.building_satisfied) = static_cast<std::uint16_t>(satisfied);
     if (!use_default && out != nullptr)
       for (std::size_t j = 0; j < kSkymaskBins; ++j) out[j] = spline.value(j);
   }

@@ -90,6 +90,24 @@ def test_spline_outlines_are_envelopes_of_their_bounds():
     assert single[94] > 33.0 and single[276] < 29.0  # 95°: pulled up; 277°: pulled down
 
 
+def test_spline_envelope_drops_the_loosest_bounds_first():
+    """LOS at 30° every 10°, four of them at 40° (10° loose) and two at 85° (55° loose), NLOS at
+    25°. When min_selected lets only four go, the two loosest are among them: the sky outline
+    (a huge scene weight, no rectification) is back at 30° where they were."""
+    az = np.arange(5.0, 360.0, 10.0)
+    el = np.full(az.size, 30.0)
+    el[[0, 2, 4, 6]] = 40.0  # 5°, 25°, 45°, 65°: first in azimuth
+    el[[28, 32]] = 85.0  # 285°, 325°
+    points = (np.r_[az, az + 2.0], np.r_[el, np.full(az.size, 25.0)],
+              np.r_[np.ones(az.size, bool), np.zeros(az.size, bool)])
+    sky_outline = dict(method="spline", min_selected=32, rectify_iterations=0, scene_weight=1e4, info=True)
+    mask, info = sm.estimate(*points, **sky_outline)
+    assert info["sky_satisfied"] == 4
+    assert abs(mask[284] - 30.0) < 1.0 and abs(mask[324] - 30.0) < 1.0
+    single, _ = sm.estimate(*points, **sky_outline, envelope_passes=0)
+    assert single[284] > 35.0 and single[324] > 35.0
+
+
 @pytest.mark.parametrize("method", ["spline", "svm", "naive"])
 def test_azimuth_is_circular(method):
     # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°

@@ -89,6 +89,14 @@ def test_svm_and_off_and_parameters():
     assert all(e.skymask is None and e.sky_visibility is None for e in eps)
     with pytest.raises(ValueError, match="unknown spline parameters"):
         Engine(skymask_params=dict(sigma_deg=3))
+    with pytest.raises(ValueError, match="unknown svm parameters"):
+        Engine(skymask="svm", skymask_params=dict(q=1))
+    with pytest.raises(ValueError, match="svm readout must be one of"):
+        Engine(skymask="svm", skymask_params=dict(readout="bogus"))
+    # 2° anchors and a full store exceed the SVM's point capacity: refused before any epoch
+    with pytest.raises(ValueError, match="out of range or over the core's capacity"):
+        Engine(skymask="svm", skymask_params=dict(anchor_step_deg=2))
+    Engine(skymask_params=dict(dense_points=0, dense_p=2.0))  # dense values unused: accepted
     with pytest.raises(ValueError, match="skymask must be one of"):
         Engine(skymask="cnn")
 
@@ -134,7 +142,8 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
                 ["--truth", tmp_path / "missing.jsonl"], ["--skymask-label-margin", "-2"],
                 ["--skymask-label-margin", "nan"], ["--skymask-param", "p=-1"],
                 ["--skymask-param", "envelope_passes=-1"], ["--skymask-param", "dense_p=2"],
-                ["--skymask", "svm", "--skymask-param", "C=0"]):
+                ["--skymask", "svm", "--skymask-param", "C=0"],
+                ["--skymask", "svm", "--skymask-param", "anchor_step_deg=2"]):
         r = run_cli(BUNDLED_LOG, *bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
         assert r.stdout == "", bad  # rejected before any epoch

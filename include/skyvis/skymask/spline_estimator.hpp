@@ -14,7 +14,7 @@
 ///    Both outlines are then refitted as envelopes (`envelope_passes`, beyond the paper): a
 ///    satellite is a bound of the boundary, not a sample of it, so one the fitted outline
 ///    already meets by more than ele_bias (LOS above the sky outline, NLOS below the building
-///    outline) leaves the fit.
+///    outline) leaves the fit, loosest first (Table 2's gaps stay those of all selected ones).
 /// 3. Boundary (eqs. 5–6, normalised): b = (sky·w + bld·w⁻¹) / (w + w⁻¹), w = (N_nlos + N_nt)/N_los
 ///    or the constant `scene_weight`.
 /// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
@@ -57,8 +57,9 @@ struct SplineParams {
   int rectify_iterations = 5;        ///< refits at most (0: no rectification)
   /// Outlines as envelopes of their bounds (beyond paper 000, DESIGN.md): after each fit, selected
   /// satellites more than ele_bias_deg beyond the outline on their own side (LOS above the sky
-  /// outline, NLOS below the building outline) leave the fit, at most this many refits (0: the
-  /// paper's single fit). Chosen on the training sites.
+  /// outline, NLOS below the building outline) leave the fit, loosest first while more than
+  /// min_selected stay; at most this many refits (0: the paper's single fit). Chosen on the
+  /// training sites.
   int envelope_passes = 3;
 
   /// Dense point sets (GNSS + LEO): from `dense_points` points on (0: never) the dense_* values
@@ -111,13 +112,14 @@ class SplineEstimator {
   [[nodiscard]] Status outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n, bool sky,
                                const SplineParams& params, float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
-  /// Eq. 2 on the selected satellites still in the fit (fitted_) plus Table 2's virtual points;
-  /// the outline stays in the spline.
+  /// Eq. 2 on the selected satellites still in the fit (fitted_) plus Table 2's virtual points
+  /// in the gaps of all selected ones; the outline stays in the spline.
   [[nodiscard]] Status fit_outline(PeriodicSpline& spline, const SkyPoint* points, bool sky, const SplineParams& params,
                                    std::size_t n_selected, SplineInfo& info);
-  /// Takes the bounds the fitted outline already meets out of fitted_; returns how many.
-  std::size_t drop_satisfied_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
-                                    const SplineParams& params, std::size_t n_selected, std::size_t n_fitted);
+  /// Takes the bounds the fitted outline already meets out of fitted_, loosest first; returns
+  /// how many.
+  std::size_t drop_loosest_bounds(const PeriodicSpline& spline, const SkyPoint* points, bool sky,
+                                  const SplineParams& params, std::size_t n_selected, std::size_t n_fitted);
   std::size_t add_gap_points(PeriodicSpline& spline, const SkyPoint* points, bool sky, const SplineParams& params,
                              std::size_t n_selected);
 
