@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// @brief skyvis_bench_skymask: time the skymask estimators on synthetic skies.
 ///
-/// Usage: skyvis_bench_skymask [--gnss N] [--leo M] [--repeat R]
+/// Usage: skyvis_bench_skymask [--gnss N] [--leo M] [--repeat R] [--envelope-passes P]
 /// Points spread uniformly over the hemisphere, LOS above a two-building skyline
 /// (30° + 25°·sin 2az). Spline on the N GNSS points; SVM on N GNSS + M LEO points (the issue's
 /// 60 + 200). Prints "key value" lines (best of R runs, µs).
@@ -47,10 +47,12 @@ double best_us(int repeat, F&& f) {
 
 int main(int argc, char** argv) {
   int gnss = 60, leo = 200, repeat = 20;
+  skyvis::skymask::SplineParams spline_params;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--gnss") == 0) gnss = std::atoi(argv[i + 1]);
     else if (std::strcmp(argv[i], "--leo") == 0) leo = std::atoi(argv[i + 1]);
     else if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::atoi(argv[i + 1]);
+    else if (std::strcmp(argv[i], "--envelope-passes") == 0) spline_params.envelope_passes = std::atoi(argv[i + 1]);
   }
   if (gnss < 0 || leo < 0 || repeat < 1 || gnss + leo > static_cast<int>(skyvis::kMaxSkymaskPoints)) {
     std::fprintf(stderr, "skyvis_bench_skymask: 0 <= gnss + leo <= %zu, repeat >= 1\n", skyvis::kMaxSkymaskPoints);
@@ -64,7 +66,7 @@ int main(int argc, char** argv) {
   skyvis::skymask::SvmSkymaskInfo info;
   skyvis::Status st = skyvis::Status::Ok;
   const double t_spline = best_us(repeat, [&] {
-    st = spline->estimate(g.data(), g.size(), skyvis::skymask::SplineParams{}, mask);
+    st = spline->estimate(g.data(), g.size(), spline_params, mask);
   });
   if (st != skyvis::Status::Ok) return 1;
   const double t_svm = best_us(repeat, [&] {

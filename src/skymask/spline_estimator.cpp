@@ -103,7 +103,7 @@ Status SplineEstimator::fit_outline(PeriodicSpline& spline, const SkyPoint* poin
   }
   // Table 2's gaps stay those of all selected satellites: a dropped one is a bound the outline
   // met, not a hole; gaps between the satellites that stay would put the no-information
-  // defaults where a bound was seen (synthetic skies: 7.2° → 10.5° with 3 passes).
+  // defaults where a bound was seen (7.2° → 10.5° on one of the tests' synthetic skies).
   const std::size_t virtual_points = add_gap_points(spline, points, sky, params, n_selected);
   (sky ? info.sky_virtual : info.building_virtual) = static_cast<std::uint16_t>(virtual_points);
   return spline.solve(params.p);
