@@ -186,6 +186,10 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
     """Configurations 1–3b for one GNSS sky: `gnss_points(loc, epoch)` and `leo_points(loc,
     epoch)` (None: no LEO) give (az, el, los) with the true visibility."""
     every = args.every
+    first, last = locs[0].epochs[0], locs[0].epochs[-1]
+    rate_s = (locs[0].epochs[1]["tow"] - first["tow"]) if len(locs[0].epochs) > 1 else 1.0
+    span = (last["week"] - first["week"]) * 604800.0 + last["tow"] - first["tow"] + rate_s
+    window = min(args.window, span)  # what the accumulator holds at the end of the scenario
     results = [score(loc, [gnss_points(loc, e) for e in loc.epochs[::every]], sm) for loc in locs]
     summary[f"GNSS ({sky}), single epoch, perfect"] = print_table(
         f"1. GNSS only ({sky}), single epoch, perfect classification (paper 000 Table 3 / paper 001 Table 4)",
@@ -211,8 +215,8 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
         for e in loc.epochs:
             acc.add(e["week"] * 604800.0 + e["tow"], *gnss_points(loc, e))
         results.append(score(loc, [acc.points()], sm))
-    summary[f"GNSS ({sky}), accumulated {args.window:.0f} s, perfect"] = print_table(
-        f"3. GNSS only ({sky}), accumulated over {args.window:.0f} s (one estimate at the end of the scenario), "
+    summary[f"GNSS ({sky}), accumulated {window:.0f} s, perfect"] = print_table(
+        f"3. GNSS only ({sky}), accumulated over {window:.0f} s (one estimate at the end of the scenario), "
         "perfect classification", locs, results, sm)
 
     if leo_points is not None:
@@ -229,8 +233,8 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
                 acc.add(t, az, el, los)
             thinned.append(acc.thinned_full + acc.dropped_full)
             results.append(score(loc, [acc.points()], sm))
-        summary[f"GNSS ({sky}) + LEO, accumulated {args.window:.0f} s, perfect"] = print_table(
-            f"3b. GNSS ({sky}) + LEO accumulated over {args.window:.0f} s (LEO every {args.leo_every} s, "
+        summary[f"GNSS ({sky}) + LEO, accumulated {window:.0f} s, perfect"] = print_table(
+            f"3b. GNSS ({sky}) + LEO accumulated over {window:.0f} s (LEO every {args.leo_every} s, "
             f"{args.boundary_bin:g}° boundary bins; {np.mean(thinned):.0f} points thinned per location), perfect "
             "classification", locs, results, sm)
 
@@ -315,6 +319,14 @@ def main() -> int:
     except scenario_mod.ScenarioError as exc:
         print(f"eval_skymask: error: {exc}", file=sys.stderr)
         return 2
+    from skyvis.sim.leo import load_tles, receiver_gnss
+
+    try:  # before any simulation or table
+        leo_tles = load_tles(args.tle) if args.tle else []
+        gnss_tles = receiver_gnss(load_tles(args.gnss_tle)) if args.gnss_tle else []
+    except (OSError, ValueError) as exc:
+        print(f"eval_skymask: error: {exc}", file=sys.stderr)
+        return 2
     nav = [str(p) for p in scenario.ephemeris]
     names = {"G": "GPS", "R": "GLO", "E": "GAL", "C": "BDS", "J": "QZSS"}
     args.sim_systems = "+".join(names.get(c, c) for c in scenario.systems)
@@ -330,14 +342,6 @@ def main() -> int:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
         # Every input file is read or found before the first table.
-        from skyvis.sim.leo import load_tles, receiver_gnss
-
-        try:
-            leo_tles = load_tles(args.tle) if args.tle else []
-            gnss_tles = receiver_gnss(load_tles(args.gnss_tle)) if args.gnss_tle else []
-        except (OSError, ValueError) as exc:
-            print(f"eval_skymask: error: {exc}", file=sys.stderr)
-            return 2
         needed = [] if args.no_replay else nav + [str(t).replace(".truth.jsonl", ".ubx") for t in truth]
         missing = [p for p in needed if not Path(p).is_file()]
         if missing:
