@@ -71,6 +71,8 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
 
 
 def _svm_params(given: dict) -> dict:
+    """The SVM estimator's parameters with the defaults filled in; ValueError as :func:`_params`
+    and for an unknown read-out."""
     p = _params(SVM_DEFAULTS, given, "svm")
     if p["readout"] not in SVM_READOUTS:
         raise ValueError(f"svm readout must be one of {', '.join(SVM_READOUTS)}, not {p['readout']!r}")

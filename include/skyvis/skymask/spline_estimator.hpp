@@ -107,8 +107,9 @@ class SplineEstimator {
   static SplineParams effective_params(const SplineParams& params, std::size_t n);
 
  private:
-  /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points, into
-  /// out, or (out = nullptr) left in the spline unless the default is used (info says which).
+  /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points,
+  /// refitted by the envelope passes, into out, or (out = nullptr) left in the spline unless the
+  /// default is used (info says which).
   [[nodiscard]] Status outline(PeriodicSpline& spline, const SkyPoint* points, std::size_t n, bool sky,
                                const SplineParams& params, float* out, SplineInfo& info);
   std::size_t select(const SkyPoint* points, std::size_t n, bool sky, const SplineParams& params);
