@@ -292,6 +292,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "shibuya10.toml"))
     ap.add_argument("--sim", metavar="DIR", help="an existing simulator output of --scenario instead of simulating")
+    ap.add_argument("--ephemeris-tle", nargs="+", metavar="FILE",
+                    help="as skyvis-sim: broadcast data fitted to GNSS element sets instead of the scenario's "
+                         "(with --start; give the same options as to skyvis-sim for --sim)")
+    ap.add_argument("--start", metavar="UTC", help="as skyvis-sim: the scenario start")
+    ap.add_argument("--systems", metavar="LETTERS", help="as skyvis-sim: the systems simulated")
     ap.add_argument("--every", type=int, default=60, help="evaluate every N-th epoch (default 60: once a minute)")
     ap.add_argument("--window", type=float, default=900.0, help="accumulation window [s] (default 900)")
     tle_dir = ROOT.parent / "shared" / "data" / "tle" / "celestrak_2024-07-16"
@@ -315,7 +320,8 @@ def main() -> int:
     from skyvis.sim import scenario as scenario_mod
 
     try:
-        scenario = scenario_mod.load(args.scenario)
+        scenario = scenario_mod.override(scenario_mod.load(args.scenario), args.ephemeris_tle, args.start,
+                                         args.systems)
     except scenario_mod.ScenarioError as exc:
         print(f"eval_skymask: error: {exc}", file=sys.stderr)
         return 2
@@ -327,7 +333,6 @@ def main() -> int:
     except (OSError, ValueError) as exc:
         print(f"eval_skymask: error: {exc}", file=sys.stderr)
         return 2
-    nav = [str(p) for p in scenario.ephemeris]
     names = {"G": "GPS", "R": "GLO", "E": "GAL", "C": "BDS", "J": "QZSS"}
     args.sim_systems = "+".join(names.get(c, c) for c in scenario.systems)
     with tempfile.TemporaryDirectory() as tmp:
@@ -341,6 +346,9 @@ def main() -> int:
         if not truth:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
+        from skyvis.sim.simulator import navigation_files
+
+        nav = [str(p) for p in navigation_files(scenario, Path(args.sim) if args.sim else Path(tmp))]
         # Every input file is read or found before the first table.
         needed = [] if args.no_replay else nav + [str(t).replace(".truth.jsonl", ".ubx") for t in truth]
         missing = [p for p in needed if not Path(p).is_file()]

@@ -30,6 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Simulate u-blox UBX logs with exact truth for a scenario in a city.")
     p.add_argument("scenario", help="scenario file (TOML; see skyvis/sim/scenario.py and scenarios/)")
     p.add_argument("-o", "--output", required=True, help="output directory")
+    p.add_argument("--ephemeris-tle", nargs="+", metavar="FILE",
+                   help="instead of the scenario's ephemeris: broadcast data fitted to these GNSS element sets "
+                        "(e.g. the CelesTrak gnss.txt), written as OUTDIR/<name>.nav.rnx; needs --start")
+    p.add_argument("--start", metavar="UTC", help='scenario start, e.g. "2024-07-16T12:00:00Z"')
+    p.add_argument("--systems", metavar="LETTERS", help="systems to simulate, letters of GRECJ")
     p.add_argument("--no-plots", action="store_true", help="no skyplot/map PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     from skyvis.sim import scenario as scenario_mod
     from skyvis.sim import simulator
 
-    sc = scenario_mod.load(args.scenario)
+    sc = scenario_mod.override(scenario_mod.load(args.scenario), args.ephemeris_tle, args.start, args.systems)
     out = Path(args.output)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -82,12 +87,16 @@ def run(args: argparse.Namespace) -> int:
             tracks[r["receiver"]] = np.array([t["enu"] for t in truth])
         map_png = out / f"{sc.name}_map.png"
         city_map(city, tracks, map_png, f"{sc.name}: buildings and receivers")
-    summary = {"scenario": str(sc.path), "seconds": round(seconds, 2), "receivers": results}
+    nav = [str(p) for p in simulator.navigation_files(sc, out)]
+    summary = {"scenario": str(sc.path), "systems": sc.systems, "navigation": nav, "seconds": round(seconds, 2),
+               "receivers": results}
     (out / f"{sc.name}_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     for r in results:
         c = r["counts"]
         sys.stdout.write(f"{r['receiver']}: {r['epochs']} epochs → {r['ubx']} (LOS {c['LOS']}, NLOS {c['NLOS']}, "
                          f"not tracked {c['not-tracked']}, blocked {c['blocked']} satellite-epochs)\n")
+    if nav:
+        sys.stdout.write(f"replay with: skyvis-stream <log> --nav {' '.join(nav)}\n")
     sys.stdout.write(f"simulated in {seconds:.1f} s\n")
     return 0
 

@@ -8,8 +8,10 @@ file. Every error is a ScenarioError with one line that names the key.
 
     [scenario]
     name = "shibuya-p1"
-    ephemeris = "../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"   # or ["a.19n", "a.19b"]
-    start = "auto"            # or { week = 2414, tow = 3600.0 }; auto: 30 min into the source
+    ephemeris = "../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"   # or ["a.19n", "a.19b"],
+                              # or { tle = "gnss.txt" }: broadcast data fitted to element sets
+    start = "auto"            # or { week = 2414, tow = 3600.0 } or "2024-07-16T12:00:00Z" (UTC);
+                              # auto: 30 min into a UBX source
     duration_s = 900
     rate_hz = 1
     systems = "GEC"
@@ -39,6 +41,7 @@ file. Every error is a ScenarioError with one line that names the key.
 """
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,6 +85,9 @@ class Scenario:
     #: LEO time = tle_time + (t − start). None: the scenario's own time. Lets a 2019 broadcast
     #: ephemeris share a scenario with 2024 element sets (SGP4 is only valid near their epochs).
     tle_time_s: Optional[float] = None
+    #: Element-set files the broadcast data are fitted to (ephemeris = { tle = ... }); the
+    #: simulator writes them as RINEX into its output directory (simulator.navigation_files).
+    ephemeris_tle: list = field(default_factory=list)
 
 
 #: GPS − UTC [s] for tle_time (since 2017-01-01; the simulator's LEAP_S).
@@ -125,6 +131,16 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
     return v
 
 
+def _utc_start(text: str, what: str) -> tuple[int, float]:
+    """GPS (week, tow) of an ISO 8601 UTC start time; ScenarioError '<what> an ISO … time'."""
+    from skyvis.gpstime import parse_utc, utc_to_gps
+
+    try:
+        return utc_to_gps(parse_utc(text), LEAP_S_FOR_TLE)
+    except ValueError:
+        raise ScenarioError(f'{what} an ISO 8601 UTC time such as "2024-07-16T12:00:00Z", not {text!r}') from None
+
+
 def load(path: Union[str, Path]) -> Scenario:
     """Parse and validate a scenario file (does not open the ephemeris or city files)."""
     path = Path(path)
@@ -141,19 +157,34 @@ def load(path: Union[str, Path]) -> Scenario:
     _check_keys(sc, _SCENARIO, "scenario")
     base = path.parent
     eph = _need(sc, "ephemeris", "scenario")
-    eph_list = [eph] if isinstance(eph, str) else eph
-    if not isinstance(eph_list, list) or not eph_list or not all(isinstance(e, str) for e in eph_list):
-        raise ScenarioError("[scenario] ephemeris must be a path or a list of paths")
+    ephemeris_tle = []
+    if isinstance(eph, dict):  # { tle = ... }: broadcast data fitted to element sets (tle_nav.py)
+        _check_keys(eph, {"tle"}, "scenario.ephemeris")
+        eph_tle = _need(eph, "tle", "scenario.ephemeris")
+        eph_tle = [eph_tle] if isinstance(eph_tle, str) else eph_tle
+        if not isinstance(eph_tle, list) or not eph_tle or not all(isinstance(e, str) for e in eph_tle):
+            raise ScenarioError("[scenario] ephemeris.tle must be a path or a list of paths")
+        ephemeris_tle = [(base / e).resolve() for e in eph_tle]
+        eph_list = []
+    else:
+        eph_list = [eph] if isinstance(eph, str) else eph
+        if not isinstance(eph_list, list) or not eph_list or not all(isinstance(e, str) for e in eph_list):
+            raise ScenarioError("[scenario] ephemeris must be a path, a list of paths or { tle = ... }")
     ephemeris = [(base / e).resolve() for e in eph_list]
-    for e in ephemeris:
+    for e in ephemeris + ephemeris_tle:
         if not e.is_file():
             raise ScenarioError(f"[scenario] ephemeris: no such file: {e}")
     start = sc.get("start", "auto")
     if isinstance(start, dict):
         _check_keys(start, {"week", "tow"}, "scenario.start")
         start = (int(_need(start, "week", "scenario.start", int)), float(_need(start, "tow", "scenario.start", float)))
+    elif isinstance(start, str) and start != "auto":
+        start = _utc_start(start, '[scenario] start must be "auto", { week = ..., tow = ... } or')
     elif start != "auto":
-        raise ScenarioError('[scenario] start must be "auto" or { week = ..., tow = ... }')
+        raise ScenarioError('[scenario] start must be "auto", { week = ..., tow = ... } or an ISO 8601 UTC time')
+    if ephemeris_tle and start == "auto":
+        raise ScenarioError("[scenario] ephemeris = { tle = ... } needs a start time (element sets have no "
+                            "broadcast times to start from)")
     tle = sc.get("tle", [])
     tle = [tle] if isinstance(tle, str) else tle
     if not isinstance(tle, list) or not all(isinstance(t, str) for t in tle):
@@ -164,13 +195,7 @@ def load(path: Union[str, Path]) -> Scenario:
             raise ScenarioError(f"[scenario] tle: no such file: {t}")
     tle_time_s = None
     if "tle_time" in sc:
-        from skyvis.gpstime import parse_utc, utc_to_gps
-
-        try:
-            week_l, tow_l = utc_to_gps(parse_utc(str(sc["tle_time"])), LEAP_S_FOR_TLE)
-        except ValueError:
-            raise ScenarioError(f'[scenario] tle_time must be an ISO 8601 UTC time, e.g. "2024-07-16T12:00:00Z", '
-                                f'not {sc["tle_time"]!r}') from None
+        week_l, tow_l = _utc_start(str(sc["tle_time"]), "[scenario] tle_time must be")
         if not tle:
             raise ScenarioError("[scenario] tle_time without tle")
         tle_time_s = week_l * 604800.0 + tow_l
@@ -224,4 +249,27 @@ def load(path: Union[str, Path]) -> Scenario:
         clock_bias_s=_num(receiver, "clock_bias_s", "receiver", 1e-4, -1e-3, 1e-3),
         clock_drift_s_s=_num(receiver, "clock_drift_s_s", "receiver", 2e-8, -1e-5, 1e-5),
         signal=signal, nav_pvt=bool(output.get("nav_pvt", False)), tle=tle,
-        tle_time_s=tle_time_s)
+        tle_time_s=tle_time_s, ephemeris_tle=ephemeris_tle)
+
+
+def override(scenario: Scenario, ephemeris_tle: Optional[list] = None, start: Optional[str] = None,
+             systems: Optional[str] = None) -> Scenario:
+    """The scenario with command-line replacements: broadcast data fitted to element-set files
+    (replacing its ephemeris; needs a start), a UTC start time, system letters. The same places
+    at another time and sky, e.g. a 2019 scenario under the 2024 constellations."""
+    changes: dict = {}
+    if start is not None:
+        changes["start"] = _utc_start(start, "start must be")
+    if ephemeris_tle:
+        if start is None:
+            raise ScenarioError("element-set ephemerides need a start time (UTC, near the sets' epochs)")
+        paths = [Path(p).resolve() for p in ephemeris_tle]
+        for p in paths:
+            if not p.is_file():
+                raise ScenarioError(f"ephemeris element sets: no such file: {p}")
+        changes.update(ephemeris=[], ephemeris_tle=paths)
+    if systems is not None:
+        if not systems or set(systems.upper()) - set("GRECJ"):
+            raise ScenarioError(f'systems must be letters of "GRECJ", not {systems!r}')
+        changes["systems"] = systems.upper()
+    return dataclasses.replace(scenario, **changes)

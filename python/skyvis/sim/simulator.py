@@ -143,7 +143,7 @@ def _walls_near(walls: Walls, xy: np.ndarray, radius: float) -> Walls:
 def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: Path,
                    progress: Optional[Callable[[int, int], None]] = None) -> dict:
     """Writes <name>.ubx and <name>.truth.jsonl for one receiver; returns a summary."""
-    source = EphemerisSource.open(scenario.ephemeris)
+    source = EphemerisSource.open(ephemeris_files(scenario, out_dir))
     rng = np.random.default_rng(scenario.seed)
     params = scenario.signal
     noise = params.noise
@@ -337,13 +337,43 @@ def _measurement(p, gnss, sv, clk, drift, extra, cn0, el, state, params, rng, am
                            pr_valid=True, cp_valid=True, half_cyc=True)
 
 
+def navigation_files(scenario: Scenario, out_dir: Path) -> list[Path]:
+    """The navigation data a scenario's logs are replayed with (skyvis-stream --nav): its
+    RINEX files, or the file fitted to its element sets in out_dir (none for a UBX source,
+    whose SFRBX frames are in the logs)."""
+    return [p for p in ephemeris_files(scenario, out_dir) if p.suffix.lower() not in (".ubx", ".gz")]
+
+
+def ephemeris_files(scenario: Scenario, out_dir: Path) -> list[Path]:
+    """The scenario's ephemeris source: its files, or the RINEX file fitted to its element sets."""
+    return [out_dir / f"{scenario.name}.nav.rnx"] if scenario.ephemeris_tle else list(scenario.ephemeris)
+
+
+def write_tle_navigation(scenario: Scenario, out_dir: Path) -> Path:
+    """Fit broadcast data to the scenario's element sets over its span (tle_nav.py)."""
+    from skyvis.sim.leo import load_tles
+    from skyvis.sim.tle_nav import TleNavError, write_rinex_nav
+
+    week, tow = scenario.start
+    t0 = week * WEEK_S + tow
+    path = ephemeris_files(scenario, out_dir)[0]
+    try:
+        write_rinex_nav(path, load_tles(scenario.ephemeris_tle), t0, t0 + scenario.duration_s, scenario.systems,
+                        LEAP_S, source=" ".join(p.name for p in scenario.ephemeris_tle))
+    except (TleNavError, ValueError) as exc:
+        raise ScenarioError(f"[scenario] ephemeris.tle: {exc}") from None
+    return path
+
+
 def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int, int], None]] = None) -> list[dict]:
     """Simulate every receiver of the scenario into out_dir."""
     from skyvis.sim.city_source import open_city
 
     out_dir.mkdir(parents=True, exist_ok=True)
     city = open_city(scenario)
-    source = EphemerisSource.open(scenario.ephemeris)
+    if scenario.ephemeris_tle:
+        write_tle_navigation(scenario, out_dir)
+    source = EphemerisSource.open(ephemeris_files(scenario, out_dir))
     t0 = start_time(scenario, source)
     results = []
     for track in tracks(scenario, city):

@@ -1,0 +1,162 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Broadcast data fitted to element sets (skyvis.sim.tle_nav): the engine's own RINEX reader and
+orbit code (C++) put every satellite where SGP4 (Python) puts it, for every system; a scenario
+under the 2024 constellations simulates and replays to the true point."""
+from __future__ import annotations
+
+import io
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from sgp4.api import WGS72, Satrec
+
+import skyvis
+from skyvis.engine import Engine
+from skyvis.geodesy import geodetic_to_ecef
+from skyvis.sim import simulator, tle_nav
+from skyvis.sim.leo import load_tles
+
+from conftest import ROOT, SHARED
+
+TLE_DIR = SHARED / "tle" / "celestrak_2024-07-16"
+GNSS = TLE_DIR / "gnss.txt"
+needs_tles = pytest.mark.skipif(not GNSS.exists(), reason="../shared/data absent")
+T0_UTC = "2024-07-16T12:00:00Z"
+WEEK, TOW0 = 2323, 2 * 86400 + 12 * 3600 + 18.0  # GPS time of T0_UTC (GPS − UTC = 18 s)
+C = 299792458.0
+OMEGA_E = 7.2921151467e-5
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("GPS BIIR-2  (PRN 13)", ("G", 13)), ("GSAT0101 (PRN E11)", ("E", 11)), ("BEIDOU-2 G8 (C01)", ("C", 1)),
+    ("BEIDOU-3 IGSO-1 (C38)", ("C", 38)), ("QZS-2 (QZSS/PRN 194)", ("J", 2)), ("COSMOS 2433 (720)", ("R", 0)),
+    ("BEIDOU-3 M25", None), ("ASTRA 5B (EGNOS/PRN 123)", None), ("GSAT-10 (GAGAN/PRN 128)", None),
+    ("IRNSS-1A", None)])
+def test_celestrak_names_give_the_rinex_system_and_prn(name, expected):
+    assert tle_nav.system_and_prn(name) == expected
+
+
+@pytest.fixture(scope="module")
+def nav_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tle_nav") / "gnss.rnx"
+    t0 = WEEK * 604800.0 + TOW0
+    n_kepler, n_glo, worst = tle_nav.write_rinex_nav(path, load_tles(GNSS), t0, t0 + 900.0)
+    print(f"{n_kepler} Kepler and {n_glo} GLONASS records, worst fit {worst:.2f} m RMS")
+    return path
+
+
+def _sgp4_satellites(t_slots_gps_s: float) -> dict:
+    """{(gnssId, svId): Satrec} with GLONASS slots numbered as tle_nav numbers them."""
+    sats, glo = {}, []
+    for t in load_tles(GNSS):
+        sp = tle_nav.system_and_prn(t.name)
+        if sp is None:
+            continue
+        sat = Satrec.twoline2rv(t.line1, t.line2, WGS72)
+        if sp[0] == "R":
+            glo.append((t, sat))
+        else:
+            sats[({"G": 0, "E": 2, "C": 3, "J": 5}[sp[0]], sp[1])] = sat
+    for (_, sat), slot in zip(glo, tle_nav._glonass_slots(glo, t_slots_gps_s, 18)):
+        sats[(6, slot)] = sat
+    return sats
+
+
+@needs_tles
+def test_the_engine_reads_every_system_and_puts_each_satellite_where_sgp4_does(nav_file):
+    engine = Engine(positioning=False)
+    stats = engine.load_rinex_nav(nav_file)
+    assert stats["malformed"] == 0
+    # One set per satellite of CelesTrak's own constellation files (BeiDou: those with a PRN).
+    groups = {name: load_tles(TLE_DIR / f"{name}.txt") for name in ("gps-operational", "galileo", "glonass", "beidou")}
+    counts = engine.ephemeris_count()
+    assert counts["GPS"] == len(groups["gps-operational"]) == 31
+    assert counts["Galileo"] == len(groups["galileo"])
+    assert counts["GLONASS"] == len(groups["glonass"])
+    assert counts["BeiDou"] == sum("(C" in t.name for t in groups["beidou"])
+    assert counts["QZSS"] == 4
+
+    sats = _sgp4_satellites(WEEK * 604800.0 + TOW0)
+    rx = np.array(geodetic_to_ecef(35.6595, 139.7005, 40.0))
+    worst = {}
+    for dt in (0.0, 450.0, 900.0):
+        pred = engine.predict_satellites(WEEK, TOW0 + dt, rx)
+        assert len(pred) == sum(counts.values())
+        for p in pred:
+            key = (int(p["gnss_id"]), int(p["sv_id"]))
+            # SGP4 at the transmit time, turned into the frame of the reception time (Sagnac).
+            tau = float(p["range_m"]) / C
+            r, _ = tle_nav._sgp4_ecef(sats[key], np.array([WEEK * 604800.0 + TOW0 + dt - tau]), 18)
+            a = OMEGA_E * tau
+            x = np.array([math.cos(a) * r[0, 0] + math.sin(a) * r[0, 1],
+                          -math.sin(a) * r[0, 0] + math.cos(a) * r[0, 1], r[0, 2]])
+            d = float(np.linalg.norm(np.asarray(p["pos_m"]) - x))
+            worst[key[0]] = max(worst.get(key[0], 0.0), d)
+    print("worst |engine − SGP4| per gnssId [m]:", {k: round(v, 2) for k, v in worst.items()})
+    assert set(worst) == {0, 2, 3, 5, 6}
+    assert max(worst.values()) < 30.0  # ~0.0001° seen from the ground
+    geo = [p for p in engine.predict_satellites(WEEK, TOW0, rx) if p["gnss_id"] == 3 and tle_nav.is_bds_geo(p["sv_id"])]
+    assert len(geo) >= 5  # the GEO variant of the orbit model is exercised
+
+
+def _sim(*args):
+    return subprocess.run([sys.executable, "-m", "skyvis.cli.sim", *map(str, args)], capture_output=True, timeout=600)
+
+
+@needs_tles
+def test_a_scenario_under_the_2024_constellations_replays_to_the_true_point(tmp_path):
+    from pyubx2 import UBXReader, VALCKSUM
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text((ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
+        "duration_s = 60", "duration_s = 10").replace("../../shared", str(SHARED.parent)).replace(
+        "50.0", "35.66").replace("10.0", "139.70"))  # in Tokyo, where QZSS is up
+    proc = _sim(scenario, "-o", tmp_path, "--no-plots", "--ephemeris-tle", GNSS, "--start", T0_UTC,
+                "--systems", "GRECJ")
+    assert proc.returncode == 0, proc.stderr.decode()
+    nav = tmp_path / "open_exact.nav.rnx"
+    assert f"--nav {nav}" in proc.stdout.decode()
+    ubx, truth = tmp_path / "open_exact_A.ubx", tmp_path / "open_exact_A.truth.jsonl"
+    systems = set()
+    for _raw, msg in UBXReader(io.BytesIO(ubx.read_bytes()), validate=VALCKSUM, quitonerror=2):
+        if msg.identity == "RXM-RAWX":
+            systems |= {getattr(msg, f"gnssId_{k:02d}") for k in range(1, msg.numMeas + 1)}
+    assert systems == {0, 2, 3, 5, 6}  # GPS, Galileo, BeiDou, QZSS, GLONASS
+    by_tow = {round(t["tow"], 3): t for t in simulator.iter_truth(truth)}
+    epochs = list(skyvis.replay(ubx, nav=[nav], mode="wls"))
+    assert len(epochs) == 10 and all(e.fix for e in epochs)
+    for e in epochs:
+        d = np.array(e.solution["ecef_m"]) - np.array(by_tow[round(e.tow, 3)]["ecef"])
+        assert np.linalg.norm(d) < 0.2  # noise off: the whole chain agrees with itself
+        assert e.solution["nsat_used"] >= 40
+
+
+@needs_tles
+@pytest.mark.parametrize("args, expected", [
+    (["--ephemeris-tle", GNSS], "need a start time"),
+    (["--ephemeris-tle", GNSS, "--start", "yesterday"], "ISO 8601"),
+    (["--ephemeris-tle", "/nonexistent.txt", "--start", T0_UTC], "no such file"),
+    (["--systems", "GXZ"], "letters of"),
+])
+def test_bad_overrides_give_one_error_line(tmp_path, args, expected):
+    proc = _sim(ROOT / "scenarios" / "open_sky_exact.toml", "-o", tmp_path, "--no-plots", *args)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert expected in err, err
+
+
+@needs_tles
+def test_a_scenario_file_with_element_set_ephemerides_needs_a_start(tmp_path):
+    from skyvis.sim import scenario as scenario_mod
+
+    text = (ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
+        'ephemeris = "../../shared/data/ubx/f9p_sfrbx_only_3h.ubx"', f'ephemeris = {{ tle = "{GNSS}" }}')
+    (tmp_path / "s.toml").write_text(text)
+    with pytest.raises(scenario_mod.ScenarioError, match="needs a start time"):
+        scenario_mod.load(tmp_path / "s.toml")
+    (tmp_path / "s.toml").write_text(text.replace("[city]", f'start = "{T0_UTC}"\n\n[city]', 1))
+    sc = scenario_mod.load(tmp_path / "s.toml")
+    assert sc.ephemeris == [] and sc.ephemeris_tle == [GNSS.resolve()] and sc.start == (WEEK, TOW0)
