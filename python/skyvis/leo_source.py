@@ -16,7 +16,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from skyvis.geodesy import ecef_to_enu, ecef_to_geodetic
+from skyvis.geodesy import ecef_to_geodetic
 from skyvis.sim.leo import LeoConstellation, Tle, los_above_skymask
 
 WEEK_S = 604800.0
@@ -76,11 +76,8 @@ class LeoSkySource:
         if rx_ecef_m is None:  # no position this epoch: no directions
             return None
         t = self.leo_time(week, tow)
-        _, r = self.constellation.positions_ecef(int(t // WEEK_S), t % WEEK_S)
         lat, lon, h = ecef_to_geodetic(np.asarray(rx_ecef_m, dtype=float))
-        enu = ecef_to_enu(r, lat, lon, h)
-        az = np.mod(np.degrees(np.arctan2(enu[:, 0], enu[:, 1])), 360.0)
-        el = np.degrees(np.arctan2(enu[:, 2], np.hypot(enu[:, 0], enu[:, 1])))
+        _, az, el = self.constellation.az_el(int(t // WEEK_S), t % WEEK_S, lat, lon, h)
         keep = np.flatnonzero(el >= self.min_el_deg)
         keep = keep[spread_subset(az[keep], el[keep], self.max_points)]
         az, el = az[keep], el[keep]
