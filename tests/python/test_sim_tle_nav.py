@@ -160,3 +160,41 @@ def test_a_scenario_file_with_element_set_ephemerides_needs_a_start(tmp_path):
     (tmp_path / "s.toml").write_text(text.replace("[city]", f'start = "{T0_UTC}"\n\n[city]', 1))
     sc = scenario_mod.load(tmp_path / "s.toml")
     assert sc.ephemeris == [] and sc.ephemeris_tle == [GNSS.resolve()] and sc.start == (WEEK, TOW0)
+
+
+@needs_tles
+def test_rtklib_reads_every_record_and_puts_each_satellite_where_sgp4_does(nav_file):
+    """An independent reader and orbit code: RTKLIB's readrnx, eph2pos and geph2pos."""
+    rt = pytest.importorskip("pyrtklib")
+    obs, nav, sta = rt.obs_t(), rt.nav_t(), rt.sta_t()
+    assert rt.readrnx(str(nav_file), 1, "", obs, nav, sta) == 1
+    text = nav_file.read_text()
+    records = [ln for ln in text.split("END OF HEADER")[1].splitlines() if ln[:1].isalpha()]
+    assert nav.n == sum(not r.startswith("R") for r in records) and nav.ng == sum(r.startswith("R") for r in records)
+    gnss_id = {rt.SYS_GPS: 0, rt.SYS_GAL: 2, rt.SYS_CMP: 3, rt.SYS_QZS: 5, rt.SYS_GLO: 6}
+    sats = _sgp4_satellites(WEEK * 604800.0 + TOW0)
+    prn = rt.Arr1Dint(1)
+    rs, dts, var = rt.Arr1Ddouble(6), rt.Arr1Ddouble(2), rt.Arr1Ddouble(1)
+    worst: dict = {}
+    for dt in (0.0, 450.0, 900.0):
+        t = rt.gpst2time(WEEK, TOW0 + dt)
+        nearest: dict = {}  # the set of each satellite broadcast nearest t, as a receiver uses
+        for i in range(nav.n):
+            e = nav.eph[i]
+            g = gnss_id[rt.satsys(e.sat, prn)]
+            key = (g, prn[0] - 192 if g == 5 else prn[0])
+            age = abs(rt.timediff(t, e.toe))
+            if key not in nearest or age < nearest[key][0]:
+                nearest[key] = (age, lambda e=e: rt.eph2pos(t, e, rs, dts, var))
+        for i in range(nav.ng):
+            ge = nav.geph[i]
+            rt.satsys(ge.sat, prn)
+            age = abs(rt.timediff(t, ge.toe))
+            if (6, prn[0]) not in nearest or age < nearest[(6, prn[0])][0]:
+                nearest[(6, prn[0])] = (age, lambda ge=ge: rt.geph2pos(t, ge, rs, dts, var))
+        for key, (_, position) in nearest.items():
+            position()
+            r, _ = tle_nav._sgp4_ecef(sats[key], np.array([WEEK * 604800.0 + TOW0 + dt]), 18)
+            worst[key[0]] = max(worst.get(key[0], 0.0), float(np.linalg.norm(np.array([rs[0], rs[1], rs[2]]) - r[0])))
+    print("worst |RTKLIB − SGP4| per gnssId [m]:", {k: round(v, 2) for k, v in worst.items()})
+    assert set(worst) == {0, 2, 3, 5, 6} and max(worst.values()) < 30.0
