@@ -140,6 +140,7 @@ def test_a_scenario_under_the_2024_constellations_replays_to_the_true_point(tmp_
     (["--ephemeris-tle", GNSS, "--start", "yesterday"], "ISO 8601"),
     (["--ephemeris-tle", "/nonexistent.txt", "--start", T0_UTC], "no such file"),
     (["--systems", "GXZ"], "letters of"),
+    (["--ephemeris-tle", GNSS, "--start", "2030-01-01T00:00:00Z"], "days from the requested time"),
 ])
 def test_bad_overrides_give_one_error_line(tmp_path, args, expected):
     proc = _sim(ROOT / "scenarios" / "open_sky_exact.toml", "-o", tmp_path, "--no-plots", *args)

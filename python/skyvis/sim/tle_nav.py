@@ -39,7 +39,7 @@ import numpy as np
 from sgp4.api import WGS72, Satrec
 
 from skyvis.gpstime import GPS_EPOCH, parse_utc, utc_to_gps
-from skyvis.sim.leo import DEFAULT_LEAP_S, Tle, gps_to_utc_jd, load_tles, teme_to_ecef
+from skyvis.sim.leo import DEFAULT_LEAP_S, GPS_EPOCH_JD, Tle, gps_to_utc_jd, load_tles, teme_to_ecef
 
 WEEK_S = 604800.0
 #: BDT = GPST − 14 s; BDT week 0 = GPS week 1356 (BDS-SIS-ICD-2.1 §5.2.1).
@@ -63,6 +63,9 @@ GLO_CHANNELS = (1, -4, 5, 6, 1, -4, 5, 6, -2, -7, 0, -1, -2, -7, 0, -1, 4, -3, 3
 GLO_SPARE_CHANNELS = (-5, -6)
 #: A fit whose RMS position residual exceeds this is an error [m] (SGP4 is smooth: ~1-5 m).
 MAX_FIT_RMS_M = 50.0
+#: Element sets further than this from the requested time are refused [days]: SGP4 keeps
+#: propagating, but its error grows by ~km a day, and years away the sky is a different one.
+MAX_TLE_AGE_DAYS = 30.0
 
 _PRN = [("G", re.compile(r"^GPS .*\(PRN (\d+)\)")), ("E", re.compile(r"\(PRN E(\d+)\)")),
         ("C", re.compile(r"^BEIDOU.*\(C(\d+)\)")), ("J", re.compile(r"\(QZSS/PRN (\d+)\)"))]
@@ -275,6 +278,11 @@ def build_records(tles: Iterable[Tle], t0_gps_s: float, t1_gps_s: float, systems
         sp = system_and_prn(tle.name)
         if sp is None or sp[0] not in systems:
             continue
+        epoch_gps_s = (tle.epoch_jd + tle.epoch_fr - GPS_EPOCH_JD) * 86400.0 + leap_s
+        age_days = abs(0.5 * (t0_gps_s + t1_gps_s) - epoch_gps_s) / 86400.0
+        if age_days > MAX_TLE_AGE_DAYS:
+            raise TleNavError(f"{tle.name.strip()}: its element set is {age_days:.0f} days from the requested time "
+                              f"(at most {MAX_TLE_AGE_DAYS:.0f}; SGP4's error grows by ~km a day)")
         sat = Satrec.twoline2rv(tle.line1, tle.line2, WGS72)
         if sp[0] == "R":
             glo_sats.append((tle, sat))
@@ -409,10 +417,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         week, tow = utc_to_gps(parse_utc(args.start), DEFAULT_LEAP_S)
         if not 0 < args.hours <= 48:
             raise TleNavError("--hours must be in (0, 48]")
+        if not args.systems or set(args.systems.upper()) - set("GRECJ"):
+            raise TleNavError(f'--systems must be letters of "GRECJ", not {args.systems!r}')
         t0 = week * WEEK_S + tow
         n_k, n_g, worst = write_rinex_nav(args.output, load_tles(args.tle), t0, t0 + args.hours * 3600.0,
                                           args.systems.upper(), source=" ".join(Path(p).name for p in args.tle))
-    except (TleNavError, ValueError, OSError) as exc:
+    except OSError as exc:
+        print(f"skyvis.sim.tle_nav: {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except (TleNavError, ValueError) as exc:
         print(f"skyvis.sim.tle_nav: {exc}", file=sys.stderr)
         return 2
     print(f"{args.output}: {n_k} Kepler and {n_g} GLONASS records, worst fit {worst:.2f} m RMS")
