@@ -86,7 +86,8 @@ class Scenario:
     #: ephemeris share a scenario with 2024 element sets (SGP4 is only valid near their epochs).
     tle_time_s: Optional[float] = None
     #: Element-set files the broadcast data are fitted to (ephemeris = { tle = ... }); the
-    #: simulator writes them as RINEX into its output directory (simulator.navigation_files).
+    #: simulator writes the fitted records as RINEX into its output directory
+    #: (simulator.navigation_files), and `ephemeris` is then empty.
     ephemeris_tle: list = field(default_factory=list)
 
 
