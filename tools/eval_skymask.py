@@ -294,7 +294,8 @@ def main() -> int:
     ap.add_argument("--sim", metavar="DIR", help="an existing simulator output of --scenario instead of simulating")
     ap.add_argument("--ephemeris-tle", nargs="+", metavar="FILE",
                     help="as skyvis-sim: broadcast data fitted to GNSS element sets instead of the scenario's "
-                         "(with --start; give the same options as to skyvis-sim for --sim)")
+                         "(with --start; with --sim, the navigation files and systems skyvis-sim used are "
+                         "read from its summary)")
     ap.add_argument("--start", metavar="UTC", help="as skyvis-sim: the scenario start")
     ap.add_argument("--systems", metavar="LETTERS", help="as skyvis-sim: the systems simulated")
     ap.add_argument("--every", type=int, default=60, help="evaluate every N-th epoch (default 60: once a minute)")
@@ -333,22 +334,30 @@ def main() -> int:
     except (OSError, ValueError) as exc:
         print(f"eval_skymask: error: {exc}", file=sys.stderr)
         return 2
-    names = {"G": "GPS", "R": "GLO", "E": "GAL", "C": "BDS", "J": "QZSS"}
-    args.sim_systems = "+".join(names.get(c, c) for c in scenario.systems)
+    from skyvis.sim import simulator
+
     with tempfile.TemporaryDirectory() as tmp:
         if args.sim:
             truth = sorted(Path(args.sim).glob("*.truth.jsonl"))
         else:
-            from skyvis.sim import simulator
-
-            results = simulator.run(scenario, Path(tmp))
+            try:
+                results = simulator.run(scenario, Path(tmp))
+            except scenario_mod.ScenarioError as exc:
+                print(f"eval_skymask: error: {exc}", file=sys.stderr)
+                return 2
             truth = [Path(r["truth"]) for r in results]
         if not truth:
             print("eval_skymask: error: no truth files", file=sys.stderr)
             return 2
-        from skyvis.sim.simulator import navigation_files
-
-        nav = [str(p) for p in navigation_files(scenario, Path(args.sim) if args.sim else Path(tmp))]
+        sim_dir = Path(args.sim) if args.sim else Path(tmp)
+        nav = [str(p) for p in simulator.navigation_files(scenario, sim_dir)]
+        systems = scenario.systems
+        summary = sim_dir / f"{scenario.name}_summary.json"
+        if args.sim and summary.is_file():  # what skyvis-sim used (its --ephemeris-tle, --systems)
+            done = json.loads(summary.read_text(encoding="utf-8"))
+            nav, systems = done.get("navigation", nav), done.get("systems", systems)
+        names = {"G": "GPS", "R": "GLO", "E": "GAL", "C": "BDS", "J": "QZSS"}
+        args.sim_systems = "+".join(names.get(c, c) for c in systems)
         # Every input file is read or found before the first table.
         needed = [] if args.no_replay else nav + [str(t).replace(".truth.jsonl", ".ubx") for t in truth]
         missing = [p for p in needed if not Path(p).is_file()]

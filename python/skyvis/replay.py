@@ -46,7 +46,7 @@ def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int,
     """First pass over a file: decode only its navigation data, then give every ephemeris to
     ``engine``, so early epochs can use sets broadcast later in the log (as RTKLIB does when
     it converts a whole log to RINEX navigation before positioning). Returns the (week, tow)
-    of the log's middle epoch, or None when it has none."""
+    of the log's first epoch, or None when it has none."""
     scan = Engine(positioning=False)
     times = []
     with open_source(source) as src:
@@ -54,7 +54,7 @@ def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int,
             times += [(e.week, e.tow) for e in scan.feed(chunk) if e.week]
         times += [(e.week, e.tow) for e in scan.flush() if e.week]
     engine.copy_ephemerides_from(scan)
-    return times[len(times) // 2] if times else None
+    return times[0] if times else None
 
 
 def replay(
@@ -71,7 +71,8 @@ def replay(
     """Yield every epoch of a UBX log (a path, plain or gzip, "-" for stdin, or a binary file
     object) or of a RINEX 3 observation file.
 
-    nav: RINEX 3 navigation files whose ephemerides are loaded before the first epoch.
+    nav: RINEX 3 navigation files: the sets nearest the first epoch are loaded before it, and
+        the window moves on with the epochs (the store keeps one set per satellite).
     prescan: read a UBX file's navigation data in a first pass (default: for regular files;
         impossible for stdin and serial ports).
     on_error: "skip" (default) counts damaged frames in ``engine.stats()`` and goes on — only
@@ -90,12 +91,15 @@ def replay(
     if rinex:
         yield from _replay_rinex(source, engine, list(nav or ()), progress)
         return
-    middle = None
+    first = None
     if prescan if prescan is not None else _is_regular_file(source):
-        middle = prescan_ephemerides(source, engine)
-    for path in nav or ():
-        # The sets broadcast nearest the log's middle epoch (the store keeps one per satellite).
-        engine.load_rinex_nav(path, centre=middle)
+        first = prescan_ephemerides(source, engine)
+    nav = list(nav or ())
+    # The store keeps one set per satellite: load the sets nearest the first epoch, then move
+    # the window on with the epochs (as for RINEX observations, but without clearing: the log's
+    # own sets stay unless a file has newer ones). Without a first epoch (a stream), every set.
+    centre = None if first is None else first[0] * 604800.0 + first[1] + NAV_RELOAD_S / 2
+    _load_nav(engine, nav, centre)
     with open_source(source) as src:
         while True:
             chunk = src.read(CHUNK_SIZE)
@@ -107,6 +111,10 @@ def replay(
             if progress is not None:
                 progress(src.position() or 0, src.size, engine)
             yield from epochs
+            t = next((e.week * 604800.0 + e.tow for e in reversed(epochs) if e.week), None)
+            if nav and centre is not None and t is not None and abs(t - centre) > NAV_RELOAD_S / 2:
+                centre = t + NAV_RELOAD_S / 2
+                _load_nav(engine, nav, centre)
         yield from engine.flush()
         if on_error == "raise":
             _check_damage(engine, src.name)
@@ -119,6 +127,13 @@ def replay(
 NAV_RELOAD_S = 600.0
 
 
+def _load_nav(engine: Engine, nav: list, centre_s: Optional[float]) -> None:
+    """Load the navigation files' sets nearest centre_s (GPS seconds; None: every set)."""
+    centre = None if centre_s is None else (int(centre_s // 604800), centre_s % 604800)
+    for path in nav:
+        engine.load_rinex_nav(path, centre=centre)
+
+
 def _replay_rinex(source: PathLike, engine: Engine, nav: list,
                   progress: Optional[Callable[[int, Optional[int], Engine], None]]) -> Iterator[EpochResult]:
     """RINEX observations through the same engine. The navigation files are loaded with the
@@ -126,8 +141,7 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     runs out of valid ephemerides."""
     from skyvis import rinex_obs
 
-    for path in nav:  # fail early on a bad navigation file
-        engine.load_rinex_nav(path)
+    _load_nav(engine, nav, None)  # fail early on a bad navigation file
     centre = None
     with rinex_obs.read_obs(source) as reader:
         for i, epoch in enumerate(reader):
@@ -135,8 +149,7 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
             if nav and (centre is None or abs(t - centre) > NAV_RELOAD_S):
                 centre = t + NAV_RELOAD_S / 2
                 engine.clear_ephemerides()
-                for path in nav:
-                    engine.load_rinex_nav(path, centre=(int(centre // 604800), centre % 604800))
+                _load_nav(engine, nav, centre)
             yield from engine.process_measurements(epoch.week, epoch.tow, epoch.meas)
             if progress is not None and i % 50 == 0:
                 progress(i, None, engine)

@@ -16,6 +16,7 @@ from sgp4.api import WGS72, Satrec
 import skyvis
 from skyvis.engine import Engine
 from skyvis.geodesy import geodetic_to_ecef
+from skyvis.gpstime import parse_utc, utc_to_gps
 from skyvis.sim import simulator, tle_nav
 from skyvis.sim.leo import load_tles
 
@@ -39,16 +40,22 @@ def test_celestrak_names_give_the_rinex_system_and_prn(name, expected):
     assert tle_nav.system_and_prn(name) == expected
 
 
-@pytest.fixture(scope="module")
-def nav_file(tmp_path_factory):
+#: Two 15-minute spans: midday, and one across the GPS week boundary (2024-07-20T23:59:42Z).
+SPANS = (T0_UTC, "2024-07-20T23:50:00Z")
+
+
+@pytest.fixture(scope="module", params=SPANS)
+def nav_file(request, tmp_path_factory):
+    """(RINEX file, GPS week, tow) of broadcast data fitted over 15 min from the span's start."""
+    week, tow = utc_to_gps(parse_utc(request.param), 18)
     path = tmp_path_factory.mktemp("tle_nav") / "gnss.rnx"
-    t0 = WEEK * 604800.0 + TOW0
+    t0 = week * 604800.0 + tow
     n_kepler, n_glo, worst = tle_nav.write_rinex_nav(path, load_tles(GNSS), t0, t0 + 900.0)
-    print(f"{n_kepler} Kepler and {n_glo} GLONASS records, worst fit {worst:.2f} m RMS")
-    return path
+    print(f"{request.param}: {n_kepler} Kepler and {n_glo} GLONASS records, worst fit {worst:.2f} m RMS")
+    return path, week, tow
 
 
-def _sgp4_satellites(t_slots_gps_s: float) -> dict:
+def _sgp4_satellites() -> dict:
     """{(gnssId, svId): Satrec} with GLONASS slots numbered as tle_nav numbers them."""
     sats, glo = {}, []
     for t in load_tles(GNSS):
@@ -60,13 +67,28 @@ def _sgp4_satellites(t_slots_gps_s: float) -> dict:
             glo.append((t, sat))
         else:
             sats[({"G": 0, "E": 2, "C": 3, "J": 5}[sp[0]], sp[1])] = sat
-    for (_, sat), slot in zip(glo, tle_nav._glonass_slots(glo, t_slots_gps_s, 18)):
+    for (_, sat), slot in zip(glo, tle_nav._glonass_slots(glo, 18)):
         sats[(6, slot)] = sat
     return sats
 
 
+def _light_time_sgp4(sat, t_gps_s: float, range_m: float) -> np.ndarray:
+    """SGP4 at the transmit time, turned into the frame of the reception time (Sagnac): what
+    the engine's prediction reports as the satellite position."""
+    tau = range_m / C
+    r, _ = tle_nav._sgp4_ecef(sat, np.array([t_gps_s - tau]), 18)
+    a = OMEGA_E * tau
+    return np.array([math.cos(a) * r[0, 0] + math.sin(a) * r[0, 1], -math.sin(a) * r[0, 0] + math.cos(a) * r[0, 1],
+                     r[0, 2]])
+
+
+#: |broadcast − SGP4| limits per gnssId [m]: the fits' residuals (Galileo E14/E18 are eccentric).
+LIMITS_M = {0: 3.0, 2: 25.0, 3: 10.0, 5: 3.0, 6: 5.0}
+
+
 @needs_tles
 def test_the_engine_reads_every_system_and_puts_each_satellite_where_sgp4_does(nav_file):
+    nav_file, week, tow0 = nav_file
     engine = Engine(positioning=False)
     stats = engine.load_rinex_nav(nav_file)
     assert stats["malformed"] == 0
@@ -79,27 +101,39 @@ def test_the_engine_reads_every_system_and_puts_each_satellite_where_sgp4_does(n
     assert counts["BeiDou"] == sum("(C" in t.name for t in groups["beidou"])
     assert counts["QZSS"] == 4
 
-    sats = _sgp4_satellites(WEEK * 604800.0 + TOW0)
+    # Every minute of the span, with the sets the simulator's loader holds then (the same
+    # windows the replays use): every satellite has one, at its SGP4 place.
+    sats = _sgp4_satellites()
+    source = simulator.EphemerisSource.open([nav_file])
     rx = np.array(geodetic_to_ecef(35.6595, 139.7005, 40.0))
-    worst = {}
-    for dt in (0.0, 450.0, 900.0):
-        pred = engine.predict_satellites(WEEK, TOW0 + dt, rx)
-        assert len(pred) == sum(counts.values())
+    worst: dict = {}
+    for dt in np.arange(0.0, 901.0, 60.0):
+        t = week * 604800.0 + tow0 + dt
+        source.advance(t)
+        pred = source.engine.predict_satellites(int(t // 604800), t % 604800, rx)
+        assert len(pred) == sum(counts.values()), dt
         for p in pred:
             key = (int(p["gnss_id"]), int(p["sv_id"]))
-            # SGP4 at the transmit time, turned into the frame of the reception time (Sagnac).
-            tau = float(p["range_m"]) / C
-            r, _ = tle_nav._sgp4_ecef(sats[key], np.array([WEEK * 604800.0 + TOW0 + dt - tau]), 18)
-            a = OMEGA_E * tau
-            x = np.array([math.cos(a) * r[0, 0] + math.sin(a) * r[0, 1],
-                          -math.sin(a) * r[0, 0] + math.cos(a) * r[0, 1], r[0, 2]])
-            d = float(np.linalg.norm(np.asarray(p["pos_m"]) - x))
+            d = float(np.linalg.norm(np.asarray(p["pos_m"]) - _light_time_sgp4(sats[key], t, float(p["range_m"]))))
             worst[key[0]] = max(worst.get(key[0], 0.0), d)
     print("worst |engine − SGP4| per gnssId [m]:", {k: round(v, 2) for k, v in worst.items()})
-    assert set(worst) == {0, 2, 3, 5, 6}
-    assert max(worst.values()) < 30.0  # ~0.0001° seen from the ground
-    geo = [p for p in engine.predict_satellites(WEEK, TOW0, rx) if p["gnss_id"] == 3 and tle_nav.is_bds_geo(p["sv_id"])]
+    assert set(worst) == set(LIMITS_M) and all(worst[g] < LIMITS_M[g] for g in worst), worst
+    geo = [p for p in source.engine.predict_satellites(int(t // 604800), t % 604800, rx)
+           if p["gnss_id"] == 3 and tle_nav.is_bds_geo(p["sv_id"])]
     assert len(geo) >= 5  # the GEO variant of the orbit model is exercised
+
+
+@needs_tles
+def test_glonass_slots_are_the_icds_antipodal_layout():
+    glo = [(t, Satrec.twoline2rv(t.line1, t.line2, WGS72)) for t in load_tles(TLE_DIR / "glonass.txt")]
+    slots = tle_nav._glonass_slots(glo, 18)
+    assert sorted(slots) == list(range(1, len(glo) + 1))  # 24 slots, then the spares
+    r = {s: tle_nav._sgp4_ecef(sat, np.array([WEEK * 604800.0 + TOW0]), 18)[0][0] for (_, sat), s in zip(glo, slots)}
+    for s in range(1, 25):
+        plane_mate = ((s - 1) // 8) * 8 + ((s - 1) % 8 + 4) % 8 + 1
+        cos_angle = r[s] @ r[plane_mate] / (np.linalg.norm(r[s]) * np.linalg.norm(r[plane_mate]))
+        assert cos_angle < math.cos(math.radians(160)), (s, plane_mate)  # slots n, n + 4: antipodal
+        assert tle_nav.GLO_CHANNELS[s - 1] == tle_nav.GLO_CHANNELS[plane_mate - 1]
 
 
 def _sim(*args):
@@ -158,27 +192,30 @@ def test_a_scenario_file_with_element_set_ephemerides_needs_a_start(tmp_path):
     (tmp_path / "s.toml").write_text(text)
     with pytest.raises(scenario_mod.ScenarioError, match="needs a start time"):
         scenario_mod.load(tmp_path / "s.toml")
-    (tmp_path / "s.toml").write_text(text.replace("[city]", f'start = "{T0_UTC}"\n\n[city]', 1))
-    sc = scenario_mod.load(tmp_path / "s.toml")
-    assert sc.ephemeris == [] and sc.ephemeris_tle == [GNSS.resolve()] and sc.start == (WEEK, TOW0)
+    for start in (f'"{T0_UTC}"', T0_UTC):  # a string, or TOML's own date-time
+        (tmp_path / "s.toml").write_text(text.replace("[city]", f"start = {start}\n\n[city]", 1))
+        sc = scenario_mod.load(tmp_path / "s.toml")
+        assert sc.ephemeris == [] and sc.ephemeris_tle == [GNSS.resolve()] and sc.start == (WEEK, TOW0)
 
 
 @needs_tles
 def test_rtklib_reads_every_record_and_puts_each_satellite_where_sgp4_does(nav_file):
     """An independent reader and orbit code: RTKLIB's readrnx, eph2pos and geph2pos."""
     rt = pytest.importorskip("pyrtklib")
+    nav_file, week, tow0 = nav_file
     obs, nav, sta = rt.obs_t(), rt.nav_t(), rt.sta_t()
     assert rt.readrnx(str(nav_file), 1, "", obs, nav, sta) == 1
     text = nav_file.read_text()
     records = [ln for ln in text.split("END OF HEADER")[1].splitlines() if ln[:1].isalpha()]
     assert nav.n == sum(not r.startswith("R") for r in records) and nav.ng == sum(r.startswith("R") for r in records)
     gnss_id = {rt.SYS_GPS: 0, rt.SYS_GAL: 2, rt.SYS_CMP: 3, rt.SYS_QZS: 5, rt.SYS_GLO: 6}
-    sats = _sgp4_satellites(WEEK * 604800.0 + TOW0)
+    sats = _sgp4_satellites()
     prn = rt.Arr1Dint(1)
     rs, dts, var = rt.Arr1Ddouble(6), rt.Arr1Ddouble(2), rt.Arr1Ddouble(1)
     worst: dict = {}
     for dt in (0.0, 450.0, 900.0):
-        t = rt.gpst2time(WEEK, TOW0 + dt)
+        t_s = week * 604800.0 + tow0 + dt
+        t = rt.gpst2time(int(t_s // 604800), t_s % 604800)
         nearest: dict = {}  # the set of each satellite broadcast nearest t, as a receiver uses
         for i in range(nav.n):
             e = nav.eph[i]
@@ -195,7 +232,32 @@ def test_rtklib_reads_every_record_and_puts_each_satellite_where_sgp4_does(nav_f
                 nearest[(6, prn[0])] = (age, lambda ge=ge: rt.geph2pos(t, ge, rs, dts, var))
         for key, (_, position) in nearest.items():
             position()
-            r, _ = tle_nav._sgp4_ecef(sats[key], np.array([WEEK * 604800.0 + TOW0 + dt]), 18)
+            r, _ = tle_nav._sgp4_ecef(sats[key], np.array([t_s]), 18)
             worst[key[0]] = max(worst.get(key[0], 0.0), float(np.linalg.norm(np.array([rs[0], rs[1], rs[2]]) - r[0])))
     print("worst |RTKLIB − SGP4| per gnssId [m]:", {k: round(v, 2) for k, v in worst.items()})
-    assert set(worst) == {0, 2, 3, 5, 6} and max(worst.values()) < 30.0
+    assert set(worst) == set(LIMITS_M) and all(worst[g] < LIMITS_M[g] for g in worst), worst
+
+
+@needs_tles
+def test_a_long_log_keeps_every_system_through_the_replays_moving_window(tmp_path):
+    """90 minutes, one epoch every 10 s: GLONASS sets live ±30 min and BeiDou's are fitted over
+    ±2 h, so both the simulator's and the replay's loaders must move their window with the
+    epochs; with one window (at the start or the middle) satellites would lose their sets."""
+    scenario = tmp_path / "s.toml"
+    scenario.write_text((ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
+        "duration_s = 60", "duration_s = 5400\nrate_hz = 0.1").replace("../../shared", str(SHARED.parent)).replace(
+        "50.0", "35.66").replace("10.0", "139.70"))
+    proc = _sim(scenario, "-o", tmp_path, "--no-plots", "--ephemeris-tle", GNSS, "--start", T0_UTC,
+                "--systems", "GRECJ")
+    assert proc.returncode == 0, proc.stderr.decode()
+    epochs = list(skyvis.replay(tmp_path / "open_exact_A.ubx", nav=[tmp_path / "open_exact.nav.rnx"], mode="wls"))
+    truth = list(simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"))
+    assert len(epochs) == len(truth) == 540
+    for e, t in zip(epochs, truth):
+        tracked = e.sats[e.sats["tracked"] == 1]
+        assert len(tracked) == sum(s["state"] == "LOS" for s in t["sats"]) >= 40
+        missing = tracked[tracked["has_ephemeris"] == 0]
+        assert len(missing) == 0, (e.tow, missing[["gnss_id", "sv_id"]])  # one window: GLONASS lost
+        # The two loaders switch to a satellite's next set at slightly different epochs, and
+        # adjacent fits differ by metres (SGP4 residuals): decimetres in the fix, not 0.2 m.
+        assert e.fix and np.linalg.norm(np.array(e.solution["ecef_m"]) - np.array(t["ecef"])) < 1.0

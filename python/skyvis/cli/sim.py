@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         map_png = out / f"{sc.name}_map.png"
         city_map(city, tracks, map_png, f"{sc.name}: buildings and receivers")
     nav = [str(p) for p in simulator.navigation_files(sc, out)]
-    summary = {"scenario": str(sc.path), "systems": sc.systems, "navigation": nav, "seconds": round(seconds, 2),
-               "receivers": results}
+    summary = {"scenario": str(sc.path), "systems": sc.systems, "navigation": [str(Path(p).resolve()) for p in nav],
+               "seconds": round(seconds, 2), "receivers": results}
     (out / f"{sc.name}_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     for r in results:
         c = r["counts"]

@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output: jsonl (one object per epoch), csv (one row per satellite), csv-meas (one row "
                         "per signal), nmea (GGA+GSA+GSV+RMC), summary (default jsonl)")
     p.add_argument("--nav", nargs="+", metavar="FILE", default=[],
-                   help="RINEX 3 navigation files to load before the first epoch")
+                   help="RINEX 3 navigation files: the sets nearest each epoch are used (a serial port: "
+                        "the newest of each satellite)")
     p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights), wls (default) or wls-ne (WLS without the satellites classified NLOS)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="cn0-elevation",
                    help="WLS weights: cn0-elevation (Realini & Reguzzoni, default) or elevation (RTKLIB model)")

@@ -42,12 +42,14 @@ file. Every error is a ScenarioError with one line that names the key.
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional, Union
 
 from skyvis.errors import SkyvisError
+from skyvis.gpstime import parse_utc, utc_to_gps
 from skyvis.sim.signal_model import SignalParams
 
 
@@ -134,8 +136,6 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
 
 def _utc_start(text: str, what: str) -> tuple[int, float]:
     """GPS (week, tow) of an ISO 8601 UTC start time; ScenarioError '<what> an ISO … time'."""
-    from skyvis.gpstime import parse_utc, utc_to_gps
-
     try:
         return utc_to_gps(parse_utc(text), LEAP_S_FOR_TLE)
     except ValueError:
@@ -179,6 +179,8 @@ def load(path: Union[str, Path]) -> Scenario:
     if isinstance(start, dict):
         _check_keys(start, {"week", "tow"}, "scenario.start")
         start = (int(_need(start, "week", "scenario.start", int)), float(_need(start, "tow", "scenario.start", float)))
+    elif isinstance(start, _dt.datetime):  # an unquoted TOML date-time (naive: UTC)
+        start = utc_to_gps(start, LEAP_S_FOR_TLE)
     elif isinstance(start, str) and start != "auto":
         start = _utc_start(start, '[scenario] start must be "auto", { week = ..., tow = ... } or')
     elif start != "auto":
@@ -196,7 +198,9 @@ def load(path: Union[str, Path]) -> Scenario:
             raise ScenarioError(f"[scenario] tle: no such file: {t}")
     tle_time_s = None
     if "tle_time" in sc:
-        week_l, tow_l = _utc_start(str(sc["tle_time"]), "[scenario] tle_time must be")
+        tle_time = sc["tle_time"]
+        week_l, tow_l = (utc_to_gps(tle_time, LEAP_S_FOR_TLE) if isinstance(tle_time, _dt.datetime)
+                         else _utc_start(str(tle_time), "[scenario] tle_time must be"))
         if not tle:
             raise ScenarioError("[scenario] tle_time without tle")
         tle_time_s = week_l * 604800.0 + tow_l

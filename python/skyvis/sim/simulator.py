@@ -362,6 +362,8 @@ def write_tle_navigation(scenario: Scenario, out_dir: Path) -> Path:
                         LEAP_S, source=" ".join(p.name for p in scenario.ephemeris_tle))
     except (TleNavError, ValueError) as exc:
         raise ScenarioError(f"[scenario] ephemeris.tle: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"[scenario] ephemeris.tle: {exc.filename}: {exc.strerror}") from None
     return path
 
 

@@ -11,14 +11,15 @@ fits the broadcast model to an orbit prediction (here SGP4) over the fit interva
   user algorithm of IS-GPS-200 Table 20-IV (BeiDou GEOs: the GEO variant of BDS-SIS-ICD-2.1
   §5.2.4.12, a frame inclined 5° and rotated back by ω_e·t_k). Clock terms and group delays
   are zero, health is 0.
-- GLONASS: the state vector at tb (GLONASS ICD 5.1 §A.3.1.2): SGP4's position and velocity,
-  and as "lunisolar" acceleration whatever SGP4's acceleration has beyond the ICD's central +
-  J2 + rotation model, so the receiver's integration follows SGP4 over ± 15 min.
+- GLONASS: the state vector at tb every 30 min (GLONASS ICD 5.1 §A.3.1.2): SGP4's position,
+  velocity and acceleration as derivatives of its positions, the acceleration beyond the ICD's
+  central + J2 + rotation model as the "lunisolar" term, so the receiver's integration follows
+  SGP4 to metres over ± 15 min.
 
 CelesTrak names give the PRN of GPS "(PRN nn)", Galileo "(PRN Exx)", BeiDou "(Cxx)" and QZSS
-"(QZSS/PRN 19x)"; GLONASS names ("COSMOS 2433 (720)") carry no slot, so slots are numbered by
-orbital plane and argument of latitude, and frequency channels follow the ICD's antipodal
-pairs (slots 1-24; any further satellite gets one of the two channels that table leaves free).
+"(QZSS/PRN 19x)"; GLONASS names ("COSMOS 2433 (720)") carry no slot, so slots are given by
+orbital plane and position in it (_glonass_slots), and frequency channels follow the ICD's
+antipodal pairs (slots 1-24; a spare gets one of the two channels that table leaves free).
 Satellites without a PRN (e.g. "BEIDOU-3 M25") are left out.
 
 The fitted orbits follow SGP4 to a few metres; SGP4 itself is ~km from the true 2024 orbits,
@@ -53,10 +54,11 @@ CONSTANTS = {"G": (3.986005e14, 7.2921151467e-5), "J": (3.986005e14, 7.292115146
 #: GLONASS ICD 5.1 §A.3.1.2 (PZ-90): µ [km³/s²], equatorial radius [km], C20 = −J2, ω_e [rad/s].
 GLO_MU_KM, GLO_AE_KM, GLO_J2, GLO_OMEGA = 398600.4418, 6378.136, 1.0826257e-3, 7.292115e-5
 
-#: Time between toes [s] and half the fit interval [s] per system, as broadcast: GPS every 2 h
-#: with a 4 h fit, QZSS hourly with 2 h, Galileo and BeiDou hourly (engine limits 4 h / 6 h).
+#: Time between toes [s] and half the fit interval [s] per system: GPS every 2 h with a 4 h
+#: fit, QZSS hourly with 2 h (its fit flag 0), Galileo and BeiDou hourly with 4 h, so a set
+#: stays close to SGP4 well beyond the half hour a loader may pick it before or after its toe.
 TOE_STEP_S = {"G": 7200.0, "J": 3600.0, "E": 3600.0, "C": 3600.0}
-FIT_HALF_S = {"G": 7200.0, "J": 3600.0, "E": 7200.0, "C": 3600.0}
+FIT_HALF_S = {"G": 7200.0, "J": 3600.0, "E": 7200.0, "C": 7200.0}
 GLO_STEP_S = 1800.0
 #: GLONASS ICD 5.1 Table 3.1 (status of 2005 onwards): frequency channel of slots 1-24.
 GLO_CHANNELS = (1, -4, 5, 6, 1, -4, 5, 6, -2, -7, 0, -1, -2, -7, 0, -1, 4, -3, 3, 2, 4, -3, 3, 2)
@@ -245,25 +247,37 @@ def _glonass_model_acc(r_km: np.ndarray, v_km_s: np.ndarray) -> np.ndarray:
                      -mu_r3 * z - k * z * (3 - zz)])
 
 
-def _glonass_slots(sats: list[tuple[Tle, Satrec]], t_gps_s: float, leap_s: int) -> list[int]:
-    """Slot numbers 1..N: by orbital plane (node longitude, three planes 120° apart), then by
-    argument of latitude within the plane, as the ICD's 8 slots per plane are laid out."""
-    keys = []
+def _glonass_slots(sats: list[tuple[Tle, Satrec]], leap_s: int) -> list[int]:
+    """Slots as the ICD lays them out: three planes (by node longitude, 120° apart) of eight
+    positions 45° apart in argument of latitude, slots 8·plane + position + 1, counted in each
+    plane from its lowest catalogue number, so slots n and n + 4 are antipodal. A satellite at a
+    position already taken (a spare beside an active one) gets 25, 26, … Taken at the element
+    sets' median epoch, so a satellite keeps its slot whatever time is asked for."""
+    epochs = [(t.epoch_jd + t.epoch_fr - GPS_EPOCH_JD) * 86400.0 + leap_s for t, _ in sats]
+    t_ref = float(np.median(epochs))
+    nodes, lats = [], []
     for _, sat in sats:
-        r, v = _sgp4_ecef(sat, np.array([t_gps_s]), leap_s)
+        r, v = _sgp4_ecef(sat, np.array([t_ref]), leap_s)
         vi = v[0] + np.cross([0.0, 0.0, GLO_OMEGA], r[0])
         h = np.cross(r[0], vi)
-        node = math.degrees(math.atan2(h[0], -h[1])) % 360.0
+        nodes.append(math.degrees(math.atan2(h[0], -h[1])) % 360.0)
         n_hat = np.array([-h[1], h[0], 0.0]) / math.hypot(h[0], h[1])
-        u = math.degrees(math.atan2(r[0] @ np.cross(h / np.linalg.norm(h), n_hat), r[0] @ n_hat)) % 360.0
-        keys.append((node, u))
-    nodes = np.array([k[0] for k in keys])
-    ref = min(nodes)  # plane 1 = the plane of the smallest node longitude
-    plane = np.floor(((nodes - ref + 60.0) % 360.0) / 120.0).astype(int)
-    order = sorted(range(len(sats)), key=lambda i: (plane[i], keys[i][1]))
-    slots = [0] * len(sats)
-    for rank, i in enumerate(order):
-        slots[i] = rank + 1
+        lats.append(math.degrees(math.atan2(r[0] @ np.cross(h / np.linalg.norm(h), n_hat), r[0] @ n_hat)))
+    ref = min(nodes)
+    plane = [int(((nd - ref + 60.0) % 360.0) // 120.0) for nd in nodes]
+    by_catalogue = sorted(range(len(sats)), key=lambda i: sats[i][0].catalog_number)
+    slots, spares, first_u, taken = [0] * len(sats), [], {}, set()
+    for i in by_catalogue:
+        u0 = first_u.setdefault(plane[i], lats[i])
+        position = int(round(((lats[i] - u0) % 360.0) / 45.0)) % 8
+        slot = 8 * plane[i] + position + 1
+        if slot in taken:
+            spares.append(i)
+        else:
+            taken.add(slot)
+            slots[i] = slot
+    for k, i in enumerate(spares):
+        slots[i] = len(GLO_CHANNELS) + 1 + k
     return slots
 
 
@@ -309,20 +323,27 @@ def build_records(tles: Iterable[Tle], t0_gps_s: float, t1_gps_s: float, systems
                                   f"(limit {MAX_FIT_RMS_M:.0f} m)")
             kepler.append(KeplerRecord(letter, prn, toe_gps, p, rms))
     if glo_sats:
-        slots = _glonass_slots(glo_sats, t0_gps_s, leap_s)
-        first = math.floor((t0_gps_s - leap_s - GLO_STEP_S / 2) / GLO_STEP_S) + 1
-        last = math.ceil((t1_gps_s - leap_s + GLO_STEP_S / 2) / GLO_STEP_S) - 1
+        slots = _glonass_slots(glo_sats, leap_s)
+        # One step beyond each end: a loader picks the set nearest a centre up to ~15 min past
+        # the last epoch (rinex_nav.hpp half widths, the replays' reload schedule).
+        first = math.floor((t0_gps_s - leap_s) / GLO_STEP_S) - 1
+        last = math.ceil((t1_gps_s - leap_s) / GLO_STEP_S) + 1
+        h = 10.0
+        offsets = h * np.arange(-2.0, 3.0)
         for (tle, sat), slot in zip(glo_sats, slots):
             channel = (GLO_CHANNELS[slot - 1] if slot <= len(GLO_CHANNELS)
                        else GLO_SPARE_CHANNELS[(slot - 1 - len(GLO_CHANNELS)) % 2])
             for k in range(first, last + 1):
                 tb_utc = k * GLO_STEP_S
-                h = 10.0  # central differences of SGP4's ECEF velocity give its acceleration
-                r, v = _sgp4_ecef(sat, tb_utc + leap_s + np.array([-h, 0.0, h]), leap_s)
-                acc = (v[2] - v[0]) / (2 * h) / 1e3
-                r_km, v_km = r[1] / 1e3, v[1] / 1e3
+                # Velocity and acceleration as derivatives of SGP4's positions (five-point
+                # stencils): SGP4's own velocity differs from the rate of its positions by up to
+                # 4 cm/s (deep-space terms), 36 m after 15 min of integration.
+                r, _ = _sgp4_ecef(sat, tb_utc + leap_s + offsets, leap_s)
+                vel = (r[0] - 8 * r[1] + 8 * r[3] - r[4]) / (12 * h)
+                acc = (-r[0] + 16 * r[1] - 30 * r[2] + 16 * r[3] - r[4]) / (12 * h * h)
+                r_km, v_km = r[2] / 1e3, vel / 1e3
                 glonass.append(GlonassRecord(slot, channel, tb_utc, r_km, v_km,
-                                             acc - _glonass_model_acc(r_km, v_km)))
+                                             acc / 1e3 - _glonass_model_acc(r_km, v_km)))
     return kepler, glonass
 
 
@@ -341,8 +362,9 @@ def _calendar(seconds: float) -> _dt.datetime:
 
 def format_rinex(kepler: Sequence[KeplerRecord], glonass: Sequence[GlonassRecord],
                  leap_s: int = DEFAULT_LEAP_S, comment: str = "") -> str:
-    """RINEX 3.04 mixed navigation file (Tables A6 GPS, A8 QZSS, A10 Galileo, A12 BeiDou,
-    A11 GLONASS; one record per satellite and toe, sorted by time)."""
+    """RINEX 3.04 mixed navigation file, one record per satellite and toe, sorted by time. The
+    record layouts are those of RINEX 3.05 Tables A6 (GPS), A8 (QZSS), A10 (Galileo), A12
+    (BeiDou) and A11 (GLONASS, without 3.05's fifth line), as the engine's reader cites them."""
     out = [f"{'3.04':>9}{'':11}{'N: GNSS NAV DATA':<20}{'M: MIXED':<20}RINEX VERSION / TYPE",
            f"{'skyvis tle_nav':<20}{'skyvis':<20}{_dt.datetime.now(_dt.timezone.utc):%Y%m%d %H%M%S} UTC "
            f"PGM / RUN BY / DATE"]
@@ -356,9 +378,8 @@ def format_rinex(kepler: Sequence[KeplerRecord], glonass: Sequence[GlonassRecord
         toe_sys = rec.toe_gps_s + (BDT_MINUS_GPST_S if bds else 0.0)
         toe_sow = toe_sys % WEEK_S
         week = int(toe_sys // WEEK_S) - (BDT_WEEK_OFFSET if bds else 0)
-        issue = int(round(toe_sys / TOE_STEP_S[rec.system]))
         sqrt_a, e, i0, om0, w, m0, dn, omd, idot, cuc, cus, crc, crs, cic, cis = rec.params
-        iode = 0 if bds else issue % (1024 if gal else 256)
+        iode = 0 if bds else int(round(toe_sys / TOE_STEP_S[rec.system])) % (1024 if gal else 256)
         t_tm = toe_sow - FIT_HALF_S[rec.system]  # first transmission: start of the fit interval
         if gal:
             extra = (517.0, week, 0.0)     # data sources: I/NAV E1-B + E5b, clock E5b/E1
@@ -369,9 +390,10 @@ def format_rinex(kepler: Sequence[KeplerRecord], glonass: Sequence[GlonassRecord
             health = (2.0, 0.0, 0.0, 0.0)   # URA [m], SatH1, TGD1, TGD2
             last = (t_tm, 0.0, 0.0, 0.0)    # transmission time, AODC
         else:
-            extra = (1.0, week, 0.0)        # codes on L2, week, L2 P flag
+            qzss = rec.system == "J"
+            extra = (2.0, week, 1.0) if qzss else (1.0, week, 0.0)  # codes on L2, week, L2 P flag
             health = (2.0, 0.0, 0.0, float(iode))  # URA [m], health, TGD, IODC = IODE
-            last = (t_tm, 0.0 if rec.system == "J" else 4.0, 0.0, 0.0)  # QZSS: fit flag 0 = 2 h
+            last = (t_tm, 0.0 if qzss else 4.0, 0.0, 0.0)  # fit: QZSS flag 0 = 2 h, GPS 4 h
         values = [(iode, crs, dn, m0), (cuc, e, cus, sqrt_a), (toe_sow, cic, om0, cis),
                   (i0, crc, w, omd), (idot,) + extra, health, last]
         lines = [_epoch(rec.system, rec.prn, _calendar(toe_sys)) + _d(0.0) + _d(0.0) + _d(0.0)]
