@@ -261,3 +261,22 @@ def test_a_long_log_keeps_every_system_through_the_replays_moving_window(tmp_pat
         # The two loaders switch to a satellite's next set at slightly different epochs, and
         # adjacent fits differ by metres (SGP4 residuals): decimetres in the fix, not 0.2 m.
         assert e.fix and np.linalg.norm(np.array(e.solution["ecef_m"]) - np.array(t["ecef"])) < 1.0
+
+
+@needs_tles
+@pytest.mark.parametrize("args, expected", [
+    ([GNSS, "-o", "x.rnx"], "required: --start"),
+    (["/nonexistent.txt", "--start", T0_UTC, "-o", "x.rnx"], "/nonexistent.txt: No such file"),
+    ([ROOT / "README.md", "--start", T0_UTC, "-o", "x.rnx"], "expected TLE line 1"),
+    ([GNSS, "--start", T0_UTC, "--hours", "0", "-o", "x.rnx"], "--hours must be"),
+    ([GNSS, "--start", "2030-01-01T00:00:00Z", "-o", "x.rnx"], "days from the requested time"),
+    ([GNSS, "--start", T0_UTC, "--systems", "Q", "-o", "x.rnx"], "letters of"),
+])
+def test_the_tle_nav_tool_gives_one_error_line(tmp_path, args, expected):
+    out = tmp_path / "x.rnx"
+    args = [out if a == "x.rnx" else a for a in args]
+    proc = subprocess.run([sys.executable, "-m", "skyvis.sim.tle_nav", *map(str, args)], capture_output=True,
+                          timeout=300)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert expected in err and not out.exists(), err

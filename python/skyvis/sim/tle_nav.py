@@ -288,10 +288,14 @@ def build_records(tles: Iterable[Tle], t0_gps_s: float, t1_gps_s: float, systems
     kepler: list[KeplerRecord] = []
     glonass: list[GlonassRecord] = []
     glo_sats = []
+    seen: dict = {}
     for tle in tles:
         sp = system_and_prn(tle.name)
         if sp is None or sp[0] not in systems:
             continue
+        if sp[0] != "R" and sp in seen:
+            raise TleNavError(f"{seen[sp]} and {tle.name.strip()} both name {sp[0]}{sp[1]:02d}")
+        seen[sp] = tle.name.strip()
         epoch_gps_s = (tle.epoch_jd + tle.epoch_fr - GPS_EPOCH_JD) * 86400.0 + leap_s
         age_days = abs(0.5 * (t0_gps_s + t1_gps_s) - epoch_gps_s) / 86400.0
         if age_days > MAX_TLE_AGE_DAYS:
@@ -427,8 +431,14 @@ def write_rinex_nav(path, tles: Iterable[Tle], t0_gps_s: float, t1_gps_s: float,
     return len(kepler), len(glonass), worst
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (as the other tools)
+        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        sys.exit(2)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m skyvis.sim.tle_nav", description=__doc__.split("\n")[0])
+    ap = _Parser(prog="python -m skyvis.sim.tle_nav", description=__doc__.split("\n")[0])
     ap.add_argument("tle", nargs="+", help="CelesTrak element-set files (e.g. gnss.txt)")
     ap.add_argument("--start", required=True, help='UTC start, e.g. "2024-07-16T12:00:00Z"')
     ap.add_argument("--hours", type=float, default=1.0, help="span to cover [h] (default 1)")
