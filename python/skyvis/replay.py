@@ -111,6 +111,7 @@ def replay(
             if progress is not None:
                 progress(src.position() or 0, src.size, engine)
             yield from epochs
+            # Half the RINEX path's step: a chunk's epochs run before the next reload can happen.
             t = next((e.week * 604800.0 + e.tow for e in reversed(epochs) if e.week), None)
             if nav and centre is not None and t is not None and abs(t - centre) > NAV_RELOAD_S / 2:
                 centre = t + NAV_RELOAD_S / 2

@@ -74,7 +74,8 @@ _PRN = [("G", re.compile(r"^GPS .*\(PRN (\d+)\)")), ("E", re.compile(r"\(PRN E(\
 
 
 class TleNavError(ValueError):
-    """A fit that does not converge, or element sets that give no satellite."""
+    """Element sets that cannot give broadcast data: none of the systems asked for, too far
+    from the requested time, a PRN named twice, or a fit that does not converge."""
 
 
 def system_and_prn(name: str) -> Optional[tuple[str, int]]:
