@@ -377,8 +377,13 @@ void bind_engine(py::module_& m) {
           "Run one epoch of measurement rows (measurement dtype) through the stages.")
       .def(
           "copy_ephemerides_from",
-          [](Engine& self, const Engine& other) { self.ephemerides().copy_sets_from(other.ephemerides()); },
-          py::arg("other"), "Take the ephemerides and broadcast parameters another engine has decoded.")
+          [](Engine& self, const Engine& other, bool missing_only) {
+            if (missing_only) self.ephemerides().copy_missing_sets_from(other.ephemerides());
+            else self.ephemerides().copy_sets_from(other.ephemerides());
+          },
+          py::arg("other"), py::arg("missing_only") = false,
+          "Take the ephemerides and broadcast parameters another engine has decoded (missing_only: "
+          "only for satellites and parameters this engine has none of).")
       .def(
           "load_rinex_nav",
           [](Engine& self, const std::string& path, int centre_week, double centre_tow) {

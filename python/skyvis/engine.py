@@ -258,14 +258,15 @@ class Engine:
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
 
-    def copy_ephemerides_from(self, other: "Engine") -> None:
-        """Use the ephemerides another engine has decoded (see replay's ``prescan``)."""
-        self._core.copy_ephemerides_from(other._core)
+    def copy_ephemerides_from(self, other: "Engine", missing_only: bool = False) -> None:
+        """Use the ephemerides another engine has decoded (see replay's ``prescan``);
+        ``missing_only``: only for satellites and parameters this engine has none of."""
+        self._core.copy_ephemerides_from(other._core, missing_only)
 
     def load_rinex_nav(self, path, centre: Optional[tuple[int, float]] = None) -> dict:
         """Load the ephemerides and ionosphere parameters of a RINEX 3 navigation file; returns
         counts per system. With ``centre=(week, tow)`` only the sets broadcast nearest that time
-        are loaded (the store keeps two per satellite; a day-long file would leave its last).
+        are loaded (the store keeps one set per satellite; a day-long file would leave its last).
         Raises SourceError when the file cannot be read or is not RINEX navigation data."""
         from skyvis.errors import SourceError
 

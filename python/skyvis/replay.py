@@ -43,18 +43,23 @@ def is_rinex_obs(source: Any) -> bool:
 
 
 def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int, float]]:
-    """First pass over a file: decode only its navigation data, then give every ephemeris to
-    ``engine``, so early epochs can use sets broadcast later in the log (as RTKLIB does when
-    it converts a whole log to RINEX navigation before positioning). Returns the (week, tow)
-    of the log's first epoch, or None when it has none."""
+    """First pass over a file: decode only its navigation data and give ``engine`` each
+    satellite's first set, so the first epochs can use sets broadcast a little later (as RTKLIB
+    does when it converts a log to RINEX navigation before positioning). The first, not the
+    last: the store keeps one set per satellite, and a GPS set broadcast two hours later is
+    stale at the start; the replay's own decoding moves each satellite on to newer sets.
+    Returns the (week, tow) of the log's first epoch, or None when it has none."""
     scan = Engine(positioning=False)
-    times = []
+    first = None
     with open_source(source) as src:
         while chunk := src.read(CHUNK_SIZE):
-            times += [(e.week, e.tow) for e in scan.feed(chunk) if e.week]
-        times += [(e.week, e.tow) for e in scan.flush() if e.week]
-    engine.copy_ephemerides_from(scan)
-    return times[0] if times else None
+            epochs = scan.feed(chunk)
+            engine.copy_ephemerides_from(scan, missing_only=True)
+            first = first or next(((e.week, e.tow) for e in epochs if e.week), None)
+        epochs = scan.flush()
+        engine.copy_ephemerides_from(scan, missing_only=True)
+        first = first or next(((e.week, e.tow) for e in epochs if e.week), None)
+    return first
 
 
 def replay(

@@ -74,6 +74,34 @@ void EphemerisStore::copy_sets_from(const EphemerisStore& other) {
   limits_ = limits;
 }
 
+namespace {
+/// Copies each row of kEphSetsPerSat sets whose current set is invalid here and valid there.
+template <typename T, std::size_t N>
+void copy_missing_rows(T (&to)[N], const T (&from)[N]) {
+  for (std::size_t i = 0; i < N; i += kEphSetsPerSat)
+    if (!to[i].valid && from[i].valid)
+      for (std::size_t k = 0; k < kEphSetsPerSat; ++k) to[i + k] = from[i + k];
+}
+template <typename T>
+void copy_if_missing(T& to, const T& from) {
+  if (!to.valid && from.valid) to = from;
+}
+}  // namespace
+
+void EphemerisStore::copy_missing_sets_from(const EphemerisStore& other) {
+  if (&other == this) return;
+  copy_missing_rows(gps_, other.gps_);
+  copy_missing_rows(qzss_, other.qzss_);
+  copy_missing_rows(gal_, other.gal_);
+  copy_missing_rows(bds_, other.bds_);
+  copy_missing_rows(glo_, other.glo_);
+  copy_if_missing(klob_gps_, other.klob_gps_);
+  copy_if_missing(klob_bds_, other.klob_bds_);
+  copy_if_missing(nequick_, other.nequick_);
+  copy_if_missing(utc_gps_, other.utc_gps_);
+  copy_if_missing(utc_gal_, other.utc_gal_);
+}
+
 KeplerEphemeris* EphemerisStore::row(std::uint8_t gnss_id, std::uint8_t sv_id) {
   return const_cast<KeplerEphemeris*>(static_cast<const EphemerisStore*>(this)->row(gnss_id, sv_id));
 }

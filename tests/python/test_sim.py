@@ -330,3 +330,20 @@ def test_doppler_of_a_moving_receiver_carries_the_nlos_path_rate(tmp_path):
           f"90 % {np.percentile(nlos, 90):.4f} m/s")
     assert len(nlos) > 20
     assert np.percentile(nlos, 90) < 0.001
+
+
+@needs_shared
+def test_a_long_log_gives_every_satellite_a_set_from_its_first_epoch(tmp_path):
+    """80 minutes of the shared F9P log's sky, one epoch every 10 s, starting 2.1 h before the
+    end of a GPS week: the first pass must hand over each satellite's first set. Its last would
+    be one broadcast up to 80 min later, whose toe (the week's end) is more than the 2 h a GPS set
+    is valid from the first epoch: with the last sets, 7 GPS satellites had none for 40 epochs."""
+    text = open_sky_text(4800).replace("duration_s = 4800", "duration_s = 4800\nrate_hz = 0.1")
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    truth = list(simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"))
+    epochs = list(skyvis.replay(tmp_path / "open_exact_A.ubx", mode="wls"))
+    assert len(epochs) == len(truth) == 480
+    for e, t in zip(epochs, truth):
+        tracked = e.sats[e.sats["tracked"] == 1]
+        assert len(tracked) >= 20 and np.all(tracked["has_ephemeris"] == 1), e.tow
+        assert e.fix and np.linalg.norm(np.array(e.solution["ecef_m"]) - np.array(t["ecef"])) < 0.5

@@ -72,6 +72,10 @@ class EphemerisStore {
   /// Takes every ephemeris and parameter set of `other` (e.g. from a first pass over a file,
   /// so early epochs of a replay can use sets broadcast later); counters and limits are kept.
   void copy_sets_from(const EphemerisStore& other);
+  /// Takes the sets and parameters of `other` only for satellites (and parameter kinds) this
+  /// store has none of: fed after each part of a first pass, it keeps each satellite's first
+  /// set, the one nearest the start, where copy_sets_from would give the last.
+  void copy_missing_sets_from(const EphemerisStore& other);
 
   /// Offers a decoded Keplerian set (gnss_id 0, 2, 3 or 5). It replaces the current set only
   /// when its issue of data (GPS IODE/IODC, Galileo IODnav, BDS AODE/AODC) or its toe differs
