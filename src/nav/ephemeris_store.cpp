@@ -75,12 +75,17 @@ void EphemerisStore::copy_sets_from(const EphemerisStore& other) {
 }
 
 namespace {
-/// Copies each row of kEphSetsPerSat sets whose current set is invalid here and valid there.
+/// Copies each row of kEphSetsPerSat sets whose current set is invalid here and valid there;
+/// returns the rows copied.
 template <typename T, std::size_t N>
-void copy_missing_rows(T (&to)[N], const T (&from)[N]) {
+std::uint32_t copy_missing_rows(T (&to)[N], const T (&from)[N]) {
+  std::uint32_t copied = 0;
   for (std::size_t i = 0; i < N; i += kEphSetsPerSat)
-    if (!to[i].valid && from[i].valid)
+    if (!to[i].valid && from[i].valid) {
       for (std::size_t k = 0; k < kEphSetsPerSat; ++k) to[i + k] = from[i + k];
+      ++copied;
+    }
+  return copied;
 }
 template <typename T>
 void copy_if_missing(T& to, const T& from) {
@@ -90,11 +95,12 @@ void copy_if_missing(T& to, const T& from) {
 
 void EphemerisStore::copy_missing_sets_from(const EphemerisStore& other) {
   if (&other == this) return;
-  copy_missing_rows(gps_, other.gps_);
-  copy_missing_rows(qzss_, other.qzss_);
-  copy_missing_rows(gal_, other.gal_);
-  copy_missing_rows(bds_, other.bds_);
-  copy_missing_rows(glo_, other.glo_);
+  // Counted as stored: the summary's "ephemerides stored" then includes a first pass's sets.
+  stats_[NavSystem::Gps].ephemerides_stored += copy_missing_rows(gps_, other.gps_);
+  stats_[NavSystem::Qzss].ephemerides_stored += copy_missing_rows(qzss_, other.qzss_);
+  stats_[NavSystem::Galileo].ephemerides_stored += copy_missing_rows(gal_, other.gal_);
+  stats_[NavSystem::BeiDou].ephemerides_stored += copy_missing_rows(bds_, other.bds_);
+  stats_[NavSystem::Glonass].ephemerides_stored += copy_missing_rows(glo_, other.glo_);
   copy_if_missing(klob_gps_, other.klob_gps_);
   copy_if_missing(klob_bds_, other.klob_bds_);
   copy_if_missing(nequick_, other.nequick_);

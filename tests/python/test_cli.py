@@ -95,3 +95,13 @@ def test_receiver_fix_attached_from_nav_pvt():
         assert abs(e.receiver["lat_deg"] - pvt.lat) < 1e-9 and abs(e.receiver["lon_deg"] - pvt.lon) < 1e-9
         assert abs(pvt.iTOW / 1000 - e.tow) < 0.05
         assert e.sky_view is not None and len(e.sky_view) > 0
+
+
+def test_the_summary_counts_the_first_pass_ephemerides():
+    """The first pass hands its sets to the replay; the summary counts them as stored. The
+    bundled log holds exactly 3 complete GPS ephemerides (../shared/data/README.md: "Only 3
+    GPS ephemerides complete"), with or without the first pass."""
+    for extra in ((), ("--no-prescan",)):
+        out = run_cli(BUNDLED_LOG, "--format", "summary", *extra).stdout.decode()
+        gps = next(line for line in out.splitlines() if line.strip().startswith("GPS") and "subframes" in line)
+        assert "ephemerides   3 stored" in gps, gps
