@@ -136,6 +136,16 @@ def test_glonass_slots_are_the_icds_antipodal_layout():
         assert tle_nav.GLO_CHANNELS[s - 1] == tle_nav.GLO_CHANNELS[plane_mate - 1]
 
 
+def _open_sky_in_tokyo(tmp_path, timing: str):
+    """scenarios/open_sky_exact.toml (noise off) moved to Tokyo, where QZSS is up, with the
+    given duration/rate lines."""
+    path = tmp_path / "s.toml"
+    path.write_text((ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
+        "duration_s = 60", timing).replace("../../shared", str(SHARED.parent)).replace(
+        "50.0", "35.66").replace("10.0", "139.70"))
+    return path
+
+
 def _sim(*args):
     return subprocess.run([sys.executable, "-m", "skyvis.cli.sim", *map(str, args)], capture_output=True, timeout=600)
 
@@ -144,10 +154,7 @@ def _sim(*args):
 def test_a_scenario_under_the_2024_constellations_replays_to_the_true_point(tmp_path):
     from pyubx2 import UBXReader, VALCKSUM
 
-    scenario = tmp_path / "s.toml"
-    scenario.write_text((ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
-        "duration_s = 60", "duration_s = 10").replace("../../shared", str(SHARED.parent)).replace(
-        "50.0", "35.66").replace("10.0", "139.70"))  # in Tokyo, where QZSS is up
+    scenario = _open_sky_in_tokyo(tmp_path, "duration_s = 10")
     proc = _sim(scenario, "-o", tmp_path, "--no-plots", "--ephemeris-tle", GNSS, "--start", T0_UTC,
                 "--systems", "GRECJ")
     assert proc.returncode == 0, proc.stderr.decode()
@@ -243,10 +250,7 @@ def test_a_long_log_keeps_every_system_through_the_replays_moving_window(tmp_pat
     """90 minutes, one epoch every 10 s: GLONASS sets live ±30 min and BeiDou's are fitted over
     ±2 h, so both the simulator's and the replay's loaders must move their window with the
     epochs; with one window (at the start or the middle) satellites would lose their sets."""
-    scenario = tmp_path / "s.toml"
-    scenario.write_text((ROOT / "scenarios" / "open_sky_exact.toml").read_text().replace(
-        "duration_s = 60", "duration_s = 5400\nrate_hz = 0.1").replace("../../shared", str(SHARED.parent)).replace(
-        "50.0", "35.66").replace("10.0", "139.70"))
+    scenario = _open_sky_in_tokyo(tmp_path, "duration_s = 5400\nrate_hz = 0.1")
     proc = _sim(scenario, "-o", tmp_path, "--no-plots", "--ephemeris-tle", GNSS, "--start", T0_UTC,
                 "--systems", "GRECJ")
     assert proc.returncode == 0, proc.stderr.decode()

@@ -134,6 +134,19 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
     return v
 
 
+def _systems(value: Any, where: str) -> str:
+    """RINEX system letters, upper case, checked as the engine checks them (systems_mask)."""
+    from skyvis.engine import systems_mask
+
+    try:
+        if not isinstance(value, str):
+            raise ValueError(f'RINEX system letters such as "GREC", not {value!r}')
+        systems_mask(value)
+    except ValueError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    return value.upper()
+
+
 def _utc_start(text: str, what: str) -> tuple[int, float]:
     """GPS (week, tow) of an ISO 8601 UTC start time; ScenarioError '<what> an ISO … time'."""
     try:
@@ -204,9 +217,7 @@ def load(path: Union[str, Path]) -> Scenario:
         if not tle:
             raise ScenarioError("[scenario] tle_time without tle")
         tle_time_s = week_l * 604800.0 + tow_l
-    systems = sc.get("systems", "GEC")
-    if not isinstance(systems, str) or not systems or set(systems.upper()) - set("GRECJ"):
-        raise ScenarioError(f'[scenario] systems must be letters of "GRECJ", not {systems!r}')
+    systems = _systems(sc.get("systems", "GEC"), "[scenario] systems")
 
     city = doc.get("city")
     if not isinstance(city, dict):
@@ -274,7 +285,5 @@ def override(scenario: Scenario, ephemeris_tle: Optional[list] = None, start: Op
                 raise ScenarioError(f"ephemeris element sets: no such file: {p}")
         changes.update(ephemeris=[], ephemeris_tle=paths)
     if systems is not None:
-        if not systems or set(systems.upper()) - set("GRECJ"):
-            raise ScenarioError(f'systems must be letters of "GRECJ", not {systems!r}')
-        changes["systems"] = systems.upper()
+        changes["systems"] = _systems(systems, "systems")
     return dataclasses.replace(scenario, **changes)

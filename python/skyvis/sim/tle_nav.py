@@ -39,6 +39,7 @@ from typing import Iterable, Optional, Sequence
 import numpy as np
 from sgp4.api import WGS72, Satrec
 
+from skyvis.engine import systems_mask
 from skyvis.gpstime import GPS_EPOCH, parse_utc, utc_to_gps
 from skyvis.sim.leo import DEFAULT_LEAP_S, GPS_EPOCH_JD, Tle, gps_to_utc_jd, load_tles, teme_to_ecef
 
@@ -157,6 +158,16 @@ def kepler_positions(p: np.ndarray, tk: np.ndarray, toe_sow: float, mu: float, o
     return np.stack(np.broadcast_arrays(x, y, z), axis=-1)
 
 
+def _orbit_plane(r: np.ndarray, vi: np.ndarray):
+    """Angular momentum h, node longitude [rad], the plane's unit vectors towards the ascending
+    node (n̂) and 90° on in the direction of motion (ŵ), and the argument of latitude [rad] of
+    position r with inertial velocity vi."""
+    h = np.cross(r, vi)
+    n_hat = np.array([-h[1], h[0], 0.0]) / math.hypot(h[0], h[1])
+    w_hat = np.cross(h / np.linalg.norm(h), n_hat)
+    return h, math.atan2(n_hat[1], n_hat[0]), n_hat, w_hat, math.atan2(r @ w_hat, r @ n_hat)
+
+
 def osculating_elements(r: np.ndarray, v: np.ndarray, mu: float, omega_e: float, toe_sow: float,
                         geo: bool) -> np.ndarray:
     """Broadcast parameters of the Kepler orbit through ECEF state (r [m], v [m/s]) at toe, no
@@ -168,18 +179,12 @@ def osculating_elements(r: np.ndarray, v: np.ndarray, mu: float, omega_e: float,
         f = math.radians(5.0)
         rot = np.array([[1, 0, 0], [0, math.cos(f), math.sin(f)], [0, -math.sin(f), math.cos(f)]])
         r, vi = rot @ r, rot @ vi
-    h = np.cross(r, vi)
+    h, node, n_hat, w_hat, u = _orbit_plane(r, vi)
     inc = math.acos(h[2] / np.linalg.norm(h))
-    node_vec = np.array([-h[1], h[0], 0.0])
-    node = math.atan2(node_vec[1], node_vec[0])
     rn = np.linalg.norm(r)
     e_vec = np.cross(vi, h) / mu - r / rn
     e = float(np.linalg.norm(e_vec))
     a = 1.0 / (2.0 / rn - vi @ vi / mu)
-    # Argument of latitude and of perigee, measured from the ascending node in the orbit plane.
-    n_hat = node_vec / np.linalg.norm(node_vec)
-    w_hat = np.cross(h / np.linalg.norm(h), n_hat)
-    u = math.atan2(r @ w_hat, r @ n_hat)
     omega = math.atan2(e_vec @ w_hat, e_vec @ n_hat) if e > 1e-9 else 0.0
     nu = u - omega
     ecc = 2.0 * math.atan(math.sqrt((1 - e) / (1 + e)) * math.tan(nu / 2.0))
@@ -259,11 +264,9 @@ def _glonass_slots(sats: list[tuple[Tle, Satrec]], leap_s: int) -> list[int]:
     nodes, lats = [], []
     for _, sat in sats:
         r, v = _sgp4_ecef(sat, np.array([t_ref]), leap_s)
-        vi = v[0] + np.cross([0.0, 0.0, GLO_OMEGA], r[0])
-        h = np.cross(r[0], vi)
-        nodes.append(math.degrees(math.atan2(h[0], -h[1])) % 360.0)
-        n_hat = np.array([-h[1], h[0], 0.0]) / math.hypot(h[0], h[1])
-        lats.append(math.degrees(math.atan2(r[0] @ np.cross(h / np.linalg.norm(h), n_hat), r[0] @ n_hat)))
+        _, node, _, _, u = _orbit_plane(r[0], v[0] + np.cross([0.0, 0.0, GLO_OMEGA], r[0]))
+        nodes.append(math.degrees(node) % 360.0)
+        lats.append(math.degrees(u))
     ref = min(nodes)
     plane = [int(((nd - ref + 60.0) % 360.0) // 120.0) for nd in nodes]
     by_catalogue = sorted(range(len(sats)), key=lambda i: sats[i][0].catalog_number)
@@ -450,8 +453,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         week, tow = utc_to_gps(parse_utc(args.start), DEFAULT_LEAP_S)
         if not 0 < args.hours <= 48:
             raise TleNavError("--hours must be in (0, 48]")
-        if not args.systems or set(args.systems.upper()) - set("GRECJ"):
-            raise TleNavError(f'--systems must be letters of "GRECJ", not {args.systems!r}')
+        try:
+            systems_mask(args.systems)  # the engine's own check of the letters
+        except ValueError as exc:
+            raise TleNavError(f"--systems: {exc}") from None
         t0 = week * WEEK_S + tow
         n_k, n_g, worst = write_rinex_nav(args.output, load_tles(args.tle), t0, t0 + args.hours * 3600.0,
                                           args.systems.upper(), source=" ".join(Path(p).name for p in args.tle))
