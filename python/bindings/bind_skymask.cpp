@@ -77,6 +77,9 @@ void bind_skymask(py::module_& m) {
         d["rectify_passes"] = info.rectify_passes;
         d["inconsistent_after"] = info.inconsistent_after;
         d["dense"] = info.dense;
+        d["window_coverage"] = info.window_coverage;
+        d["middle_gap_deg"] = info.middle_gap_deg;
+        d["large_gap_deg"] = info.large_gap_deg;
         return py::make_tuple(out, d);
       },
       py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));

@@ -21,6 +21,7 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.min_selected = d["min_selected"].cast<int>();
   p.middle_gap_deg = d["middle_gap_deg"].cast<float>();
   p.large_gap_deg = d["large_gap_deg"].cast<float>();
+  p.gap_reference_coverage = d["gap_reference_coverage"].cast<float>();
   p.sky_default_deg = d["sky_default_deg"].cast<float>();
   p.no_sky_deg = d["no_sky_deg"].cast<float>();
   p.building_default_deg = d["building_default_deg"].cast<float>();

@@ -22,6 +22,7 @@ METHODS = ("spline", "svm", "naive")
 
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
+                       gap_reference_coverage=0.4,
                        sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
                        ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5, envelope_passes=3,
                        # From dense_points points on (GNSS + LEO), these replace the values above.

@@ -38,7 +38,8 @@ bool params_valid(const SplineParams& p) {
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
          p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 &&
-         p.rectify_iterations <= 100 && p.envelope_passes >= 0 && p.envelope_passes <= 100;
+         p.rectify_iterations <= 100 && p.gap_reference_coverage >= 0.0f && p.gap_reference_coverage <= 1.0f &&
+         p.envelope_passes >= 0 && p.envelope_passes <= 100;
 }
 
 }  // namespace
@@ -175,9 +176,27 @@ Status SplineEstimator::outline(PeriodicSpline& spline, const SkyPoint* points, 
   return Status::Ok;
 }
 
-SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t n) {
+float SplineEstimator::window_coverage(const SkyPoint* points, std::size_t n, float window_deg) {
+  const std::size_t windows = static_cast<std::size_t>(std::ceil(360.0f / window_deg));  // ≤ 360: window ≥ 1°
+  bool seen[360] = {};
+  std::size_t covered = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t w = std::min(windows - 1, static_cast<std::size_t>(points[i].azimuth_deg / window_deg));
+    covered += !seen[w];
+    seen[w] = true;
+  }
+  return static_cast<float>(covered) / static_cast<float>(windows);
+}
+
+SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t n, float coverage) {
   SplineParams p = params;
-  if (params.dense_points > 0 && n >= static_cast<std::size_t>(params.dense_points)) {
+  const bool dense = params.dense_points > 0 && n >= static_cast<std::size_t>(params.dense_points);
+  if (!dense && params.gap_reference_coverage > 0.0f && coverage > params.gap_reference_coverage) {
+    const float scale = std::max(0.5f, params.gap_reference_coverage / coverage);
+    p.middle_gap_deg = params.middle_gap_deg * scale;
+    p.large_gap_deg = params.large_gap_deg * scale;
+  }
+  if (dense) {
     p.window_deg = params.dense_window_deg;
     p.p = params.dense_p;
     p.scene_weight = params.dense_scene_weight;
@@ -191,10 +210,13 @@ SplineParams SplineEstimator::effective_params(const SplineParams& params, std::
 Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const SplineParams& given, float* out,
                                  SplineInfo* info_out) {
   SplineInfo info;
-  const SplineParams params = effective_params(given, n);
+  if (out == nullptr || !params_valid(given) || !points_normalised(points, n)) return Status::InvalidArgument;
+  info.window_coverage = window_coverage(points, n, given.window_deg);
+  const SplineParams params = effective_params(given, n, info.window_coverage);
+  if (!params_valid(params)) return Status::InvalidArgument;
   info.dense = given.dense_points > 0 && n >= static_cast<std::size_t>(given.dense_points);
-  if (out == nullptr || !params_valid(given) || !params_valid(params) || !points_normalised(points, n))
-    return Status::InvalidArgument;
+  info.middle_gap_deg = params.middle_gap_deg;
+  info.large_gap_deg = params.large_gap_deg;
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices
   for (std::size_t i = 0; i < n; ++i) (points[i].los ? info.los : info.nlos)++;
 

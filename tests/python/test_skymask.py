@@ -108,6 +108,47 @@ def test_spline_envelope_drops_the_loosest_bounds_first():
     assert single[284] > 35.0 and single[324] > 35.0
 
 
+
+def test_spline_gap_limits_scale_with_the_window_coverage():
+    """Table 2's 60° / 120° while at most 40 % of the 36 10° windows hold a point, narrower by
+    0.4 / share above, at most halved; the paper's again for the dense (GNSS + LEO) parameters.
+    Many points in few windows (accumulated tracks) leave the limits alone."""
+    def one_point_per_window(windows, per_window=1):
+        az = np.repeat(np.arange(windows) * 10.0 + 5.0, per_window) + np.tile(np.linspace(-4, 4, per_window), windows)
+        el = np.tile([20.0, 60.0], az.size)[: az.size]
+        return az, el, el > 40
+
+    for windows, per_window, middle in ((10, 1, 60.0), (14, 1, 60.0), (18, 1, 48.0), (24, 1, 36.0),
+                                        (36, 1, 30.0), (14, 10, 60.0), (36, 6, 60.0)):
+        mask, info = sm.estimate(*one_point_per_window(windows, per_window), method="spline", info=True)
+        assert info["window_coverage"] == pytest.approx(windows / 36)
+        assert info["middle_gap_deg"] == pytest.approx(middle) and info["large_gap_deg"] == pytest.approx(2 * middle)
+        assert info["dense"] == (windows * per_window >= 200)
+    _, info = sm.estimate(*one_point_per_window(36), method="spline", gap_reference_coverage=0, info=True)
+    assert info["middle_gap_deg"] == 60.0
+    with pytest.raises(ValueError, match="spline"):
+        sm.estimate(*one_point_per_window(36), method="spline", gap_reference_coverage=1.5)
+
+
+def test_scaled_gaps_see_a_wall_no_los_satellite_crosses():
+    """A 76°-wide 80° wall in a 20° skyline, 60 satellites uniform over the hemisphere (a
+    five-system epoch, ~80 % of the windows hold one): no LOS satellite lies in front of the
+    wall, and the gap its LOS neighbours leave is wider than the scaled large gap but not the
+    paper's (120°). With the paper's
+    limits the sky outline is interpolated from the low neighbours across the wall; with the
+    scaled ones the gap gets the 85° default. Mean over 20 skies (independent truth: the skyline)."""
+    wall = (AZ >= 100) & (AZ <= 175)
+    skyline = np.where(wall, 80.0, 20.0)
+    scaled, paper = [], []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        az, el = rng.uniform(0, 360, 60), np.degrees(np.arcsin(rng.uniform(0, 1, 60)))
+        los = el > np.interp(az, AZ, skyline, period=360)
+        scaled.append(np.mean(np.abs(sm.estimate(az, el, los, method="spline") - skyline)[wall]))
+        paper.append(np.mean(np.abs(sm.estimate(az, el, los, method="spline", gap_reference_coverage=0)
+                                    - skyline)[wall]))
+    assert np.mean(scaled) < np.mean(paper) - 4.0  # measured 13.3° against 19.4°
+
 @pytest.mark.parametrize("method", ["spline", "svm", "naive"])
 def test_azimuth_is_circular(method):
     # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°

@@ -39,6 +39,15 @@ struct SplineParams {
   int min_selected = 5;              ///< threshold of selected satellites (paper: 5)
   float middle_gap_deg = 60.0f;      ///< Table 2: gaps below are ignored
   float large_gap_deg = 120.0f;      ///< Table 2: gaps above get default-elevation satellites
+  /// Table 2's gaps are for the paper's sky (GPS + GLONASS + BeiDou over Hong Kong). A gap is
+  /// evidence in units of the satellites' spacing: 60° without a LOS satellite is common when a
+  /// third of the azimuth windows hold a satellite, and a wall when all do. Where more than this
+  /// share of the window_deg windows hold a point (0: never), both limits scale by
+  /// gap_reference_coverage / share, at most halved (30° / 60° from a share of 0.8: a single
+  /// epoch of five systems). The share, not the point count: accumulated tracks put many
+  /// points in few windows. Dense point sets keep the paper's limits. Chosen on the training
+  /// sites under the five-system sky (DESIGN.md).
+  float gap_reference_coverage = 0.4f;
   float sky_default_deg = 85.0f;     ///< virtual LOS satellites in large gaps
   float no_sky_deg = 90.0f;          ///< sky outline when too few LOS satellites are selected
   float building_default_deg = 5.0f;  ///< virtual NLOS satellites in large gaps, and no building data
@@ -89,6 +98,8 @@ struct SplineInfo {
   std::uint8_t rectify_passes = 0;
   std::uint16_t inconsistent_after = 0;                ///< satellites still on the wrong side
   bool dense = false;                                  ///< the dense_* parameters were used
+  float window_coverage = 0;                           ///< share of azimuth windows with a point
+  float middle_gap_deg = 0, large_gap_deg = 0;        ///< Table 2's limits used (gap_reference_coverage)
 };
 
 /// Scratch of one estimate (~1 KB; estimate() puts the 11 KB PeriodicSpline on its stack);
@@ -103,8 +114,11 @@ class SplineEstimator {
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                 SplineInfo* info = nullptr);
 
-  /// The parameters an estimate of n points runs with (the dense_* values from dense_points).
-  static SplineParams effective_params(const SplineParams& params, std::size_t n);
+  /// The parameters an estimate of n points runs with: the dense_* values from dense_points,
+  /// Table 2's limits scaled by the share of azimuth windows holding a point (coverage).
+  static SplineParams effective_params(const SplineParams& params, std::size_t n, float coverage);
+  /// The share of window_deg azimuth windows holding at least one of the points.
+  static float window_coverage(const SkyPoint* points, std::size_t n, float window_deg);
 
  private:
   /// Eq. 2 fit of the sky (LOS) or building (NLOS) outline from selected + virtual points,
