@@ -3,6 +3,7 @@
 #include "skyvis/engine.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "skyvis/geodesy.hpp"
 #include "skyvis/ubx/byte_reader.hpp"
@@ -13,6 +14,7 @@ namespace skyvis {
 namespace {
 
 constexpr double kSecondsPerWeek = 604800.0;
+constexpr double kMaxPseudorange_m = 1e8;  // GEO satellites are ~4e7 m away
 
 // RAWX stdev fields are 4-bit exponents/multipliers (interface description, RXM-RAWX).
 float pr_std_from_field(std::uint8_t n) { return 0.01f * static_cast<float>(1u << n); }
@@ -33,8 +35,11 @@ Measurement measurement_from_rawx(const ubx::RawxMeas& r) {
   m.sv_id = r.svId;
   m.sig_id = r.sigId;
   m.freq_id = r.freqId;
-  m.pr_valid = r.trkStat & 0x01;
-  m.cp_valid = (r.trkStat >> 1) & 0x01;
+  // Values no satellite can give (a damaged but checksum-valid frame) are invalid, not numbers
+  // that poison the solution: a pseudorange within 0–100 000 km, finite phase and Doppler.
+  m.pr_valid = (r.trkStat & 0x01) && r.prMes > 0.0 && r.prMes < kMaxPseudorange_m;
+  m.cp_valid = ((r.trkStat >> 1) & 0x01) && std::isfinite(r.cpMes);
+  if (!std::isfinite(m.doppler_hz)) m.doppler_hz = std::numeric_limits<float>::quiet_NaN();
   m.half_cyc = (r.trkStat >> 2) & 0x01;
   m.sub_half_cyc = (r.trkStat >> 3) & 0x01;
   return m;

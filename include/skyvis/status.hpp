@@ -10,7 +10,7 @@ enum class Status : std::int8_t {
   Ok = 0,
   NeedMoreData,         ///< not an error: feed more bytes
   BadChecksum,          ///< UBX Fletcher checksum mismatch
-  BadLength,            ///< payload length inconsistent with the message definition
+  BadLength,            ///< payload length (or a field) inconsistent with the message definition
   CapacityExceeded,     ///< output filled to capacity; the rest was counted and dropped
   UnsupportedVersion,   ///< message version this decoder does not know
   NotEnoughSatellites,  ///< fewer usable measurements than unknowns

@@ -172,6 +172,9 @@ class Engine:
                             troposphere=troposphere, positioning=positioning)
         self._skymask_svm_scratch = None
         self._sky_source = None
+        #: Damage in inputs read outside the UBX core (RINEX navigation and observation files):
+        #: {path: {counter: count}}, only files with damage; part of stats()["inputs"].
+        self.input_damage: dict = {}
         self._core = _core.Engine(
             enabled=positioning, mode=MODES.index(mode), weighting=WEIGHTINGS.index(weighting),
             elevation_mask_deg=float(elevation_mask_deg), systems=systems_mask(systems), raim=raim,
@@ -272,9 +275,13 @@ class Engine:
 
         week, tow = centre if centre is not None else (0, 0.0)
         try:
-            return self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
+            counts = self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
         except ValueError as exc:
             raise SourceError(str(exc)) from None
+        if counts["malformed"]:  # records skipped: reported, never silently lost
+            self.input_damage[os.fspath(path)] = {"malformed_records": counts["malformed"],
+                                                  "first_error_line": counts["first_error_line"]}
+        return counts
 
     def predict_satellites(self, week: int, tow: float, rx_ecef_m, systems: str = "GRECJ") -> np.ndarray:
         """Every satellite with a usable ephemeris as seen from ``rx_ecef_m`` at true GPS time
@@ -293,8 +300,11 @@ class Engine:
         return self._core.ephemeris_count()
 
     def stats(self) -> dict:
-        """Counters: bytes, frames per message type, checksum failures, drops over capacity."""
-        return self._core.stats()
+        """Counters: bytes, frames per message type, checksum failures, drops over capacity;
+        "inputs": damage found in RINEX inputs (:attr:`input_damage`)."""
+        stats = self._core.stats()
+        stats["inputs"] = {path: dict(c) for path, c in self.input_damage.items()}
+        return stats
 
     def sky_view(self) -> Optional[np.ndarray]:
         """Latest UBX-NAV-SAT as a structured array (dtype :data:`NAVSAT_DTYPE`), or None."""

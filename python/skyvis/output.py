@@ -16,9 +16,10 @@ _LABELS = {-1: None, 0: "LOS", 1: "NLOS"}
 
 
 def _num(x: float, digits: Optional[int] = None) -> Optional[float]:
-    """JSON-safe float: NaN (a stage has not filled the field) becomes null."""
+    """JSON-safe float: NaN (a stage has not filled the field) and ±inf (JSON has no such number;
+    e.g. a rate from an absurd pseudorange) become null."""
     x = float(x)
-    if math.isnan(x):
+    if not math.isfinite(x):
         return None
     return round(x, digits) if digits is not None else x
 
@@ -316,6 +317,8 @@ def format_counters(stats: dict) -> str:
         "boundary's bounds)"
     )
     lines.append(f"epochs: {stats['epochs']}, with a skyvis fix: {stats['epochs_with_fix']}")
+    for path, counts in stats.get("inputs", {}).items():
+        lines.append(f"damaged in {path}: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counts.items()))
     nav = stats.get("nav", {})
     decoded = [(name, c) for name, c in nav.items() if c["subframes"]]
     if decoded:

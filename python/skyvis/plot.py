@@ -100,6 +100,8 @@ def load_reference(path: Union[str, Path]) -> np.ndarray:
             if max(columns) >= len(values):
                 raise ValueError(f"{path}:{lineno}: too few columns in {line!r}")
             rows.append([values[c] if c >= 0 else math.nan for c in columns])
+    if not rows:
+        raise ValueError(f"{path}: no reference rows")
     ref = np.array(rows, dtype=float).reshape(-1, 5)
     return ref[np.argsort(_reference_time(ref), kind="stable")]
 
@@ -178,6 +180,13 @@ def _reference_llh(reference: Reference, weeks: np.ndarray, tows: np.ndarray) ->
         ref = np.column_stack([np.full(len(ref), np.nan), ref])
         ref = ref[np.argsort(ref[:, 1], kind="stable")]
     return interpolate_reference(ref, weeks, tows)
+
+
+def reference_coverage(records: Sequence[dict], reference: Reference) -> int:
+    """How many of the epochs the reference covers (0: its error panels would be empty)."""
+    ep = _epoch_arrays(list(records))
+    ref = _reference_llh(reference, ep["week"], ep["tow"])
+    return 0 if ref is None else int(np.isfinite(ref).all(axis=1).sum())
 
 
 # ---------------------------------------------------------------------------------------------

@@ -122,6 +122,10 @@ def replay(
                 centre = t + NAV_RELOAD_S / 2
                 _load_nav(engine, nav, centre)
         yield from engine.flush()
+        if src.cut is not None:  # the frames before the damage were kept, as for a plain file
+            engine.input_damage[src.name] = {"gzip_stream_ended_early": 1}
+            if on_error == "raise":
+                raise ParseError(f"{src.name}: the gzip stream ends early ({src.cut})")
         if on_error == "raise":
             _check_damage(engine, src.name)
         stats = engine.stats()
@@ -150,12 +154,21 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     _load_nav(engine, nav, None)  # fail early on a bad navigation file
     centre = None
     with rinex_obs.read_obs(source) as reader:
-        for i, epoch in enumerate(reader):
-            t = epoch.week * 604800.0 + epoch.tow
-            if nav and (centre is None or abs(t - centre) > NAV_RELOAD_S):
-                centre = t + NAV_RELOAD_S / 2
-                engine.clear_ephemerides()
-                _load_nav(engine, nav, centre)
-            yield from engine.process_measurements(epoch.week, epoch.tow, epoch.meas)
-            if progress is not None and i % 50 == 0:
-                progress(i, None, engine)
+        try:
+            for i, epoch in enumerate(reader):
+                t = epoch.week * 604800.0 + epoch.tow
+                if nav and (centre is None or abs(t - centre) > NAV_RELOAD_S):
+                    centre = t + NAV_RELOAD_S / 2
+                    engine.clear_ephemerides()
+                    _load_nav(engine, nav, centre)
+                yield from engine.process_measurements(epoch.week, epoch.tow, epoch.meas)
+                if progress is not None and i % 50 == 0:
+                    progress(i, None, engine)
+        finally:
+            damage = {k: reader.stats[k] for k in RINEX_DAMAGE_COUNTERS if reader.stats[k]}
+            if damage:
+                engine.input_damage[os.fspath(source)] = damage
+
+
+#: What the RINEX observation reader skipped: reported in Engine.stats()["inputs"].
+RINEX_DAMAGE_COUNTERS = ("malformed_lines", "truncated_epochs", "read_errors")

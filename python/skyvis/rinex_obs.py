@@ -400,11 +400,14 @@ def _table(rows: List[tuple]) -> np.ndarray:
 
 
 def _value(line: str, i: int) -> float:
-    """Observation i of a padded satellite line; NaN when blank or 0.0 (RINEX: missing)."""
+    """Observation i of a padded satellite line; NaN when blank or 0.0 (RINEX: missing).
+    ValueError for a field that is not a finite number (F14.3 cannot hold inf or nan)."""
     s = line[3 + _FIELD * i : 17 + _FIELD * i]
     if s.isspace():
         return _NAN
     v = float(s)
+    if not math.isfinite(v):
+        raise ValueError(f"observation {s.strip()!r}")
     return v if v != 0.0 else _NAN
 
 
@@ -522,6 +525,8 @@ class ObsReader:
             try:
                 week, tow = gps_week_tow(int(head[2:6]), int(head[7:9]), int(head[10:12]),
                                          int(head[13:15]), int(head[16:18]), float(head[18:29]))
+                if week < 0:
+                    raise ValueError("epoch before the GPS epoch (1980-01-06)")
                 clk = head[41:56]
                 clock_offset_s = float(clk) if clk.strip() else None
             except ValueError:

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import gzip
+import io
 import os
 import stat
 import sys
+import zlib
 from typing import BinaryIO, Optional, Union
 
 from skyvis.errors import SourceError
@@ -22,11 +24,25 @@ class ByteSource:
         self.name = name
         self.size = size  # bytes on disk (compressed size for .gz), None for pipes
         self._owned = owned
+        #: Why a gzip stream ended early (cut short or corrupt), None while it is whole: what was
+        #: decompressed before is kept, as for a plain file cut short.
+        self.cut: Optional[str] = None
+        # Pipes and terminals: return what has arrived instead of waiting for n bytes. Gzip: one
+        # inflated block at a time, so a cut stream loses only its last block.
+        gz = isinstance(stream, gzip.GzipFile)
+        self._read = stream.read1 if size is None or gz else stream.read
 
     def read(self, n: int) -> bytes:
+        if self.cut is not None:
+            return b""
         try:
-            return self.stream.read(n)
-        except (OSError, EOFError, gzip.BadGzipFile) as exc:
+            return self._read(n)
+        except (EOFError, gzip.BadGzipFile, zlib.error) as exc:
+            if not isinstance(self.stream, gzip.GzipFile):
+                raise SourceError(f"cannot read {self.name}: {exc}") from None
+            self.cut = str(exc) or type(exc).__name__
+            return b""
+        except OSError as exc:
             raise SourceError(f"cannot read {self.name}: {exc}") from None
 
     def position(self) -> Optional[int]:
@@ -54,7 +70,9 @@ def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
         return ByteSource(source, getattr(source, "name", "<stream>"), None, owned=False)
     path = os.fspath(source)
     if path == "-":
-        return ByteSource(sys.stdin.buffer, "<stdin>", None, owned=False)
+        if sys.stdin is None:
+            raise SourceError("standard input is closed")
+        return _detect_gzip(sys.stdin.buffer, "<stdin>", None, owned=False)
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -67,8 +85,17 @@ def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
         f = open(path, "rb")
     except OSError as exc:
         raise SourceError(f"cannot open {path}: {exc.strerror}") from None
-    head = f.read(2)
-    f.seek(0)
+    return _detect_gzip(f, path, st.st_size if stat.S_ISREG(st.st_mode) else None, owned=True)
+
+
+def _detect_gzip(f: BinaryIO, name: str, size: Optional[int], owned: bool) -> ByteSource:
+    """Gzip by content (its magic bytes), peeked so that pipes and FIFOs work too."""
+    if not isinstance(f, io.BufferedReader):
+        f = io.BufferedReader(f)  # type: ignore[arg-type]
+    try:
+        head = f.peek(2)[:2]
+    except OSError as exc:
+        raise SourceError(f"cannot read {name}: {exc.strerror or exc}") from None
     if head == _GZIP_MAGIC:
-        return ByteSource(gzip.GzipFile(fileobj=f, mode="rb"), path, st.st_size, owned=True)
-    return ByteSource(f, path, st.st_size if stat.S_ISREG(st.st_mode) else None, owned=True)
+        return ByteSource(gzip.GzipFile(fileobj=f, mode="rb"), name, size, owned=owned)
+    return ByteSource(f, name, size, owned=owned)

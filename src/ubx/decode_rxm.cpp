@@ -3,6 +3,8 @@
 #include "skyvis/ubx/byte_reader.hpp"
 #include "skyvis/ubx/decode.hpp"
 
+#include <cmath>
+
 namespace skyvis::ubx {
 
 Status decode_rxm_rawx_header(const std::uint8_t* p, std::uint16_t length, RxmRawxHeader& out) {
@@ -11,6 +13,8 @@ Status decode_rxm_rawx_header(const std::uint8_t* p, std::uint16_t length, RxmRa
   const std::uint8_t num_meas = u1(p + 11);
   if (length != 16 + 32 * num_meas) return Status::BadLength;
   out.rcvTow = r8(p);
+  // A time of week outside the week (or NaN) cannot be placed in time: the frame is malformed.
+  if (!(out.rcvTow >= 0.0 && out.rcvTow <= 604800.0)) return Status::BadLength;
   out.week = u2(p + 8);
   out.leapS = i1(p + 10);
   out.numMeas = num_meas;

@@ -163,3 +163,126 @@ def test_cli_stdin_without_ubx():
 
 def test_cli_unwritable_output(tmp_path):
     _one_clean_error_line(run_cli(BUNDLED_LOG, "-o", tmp_path / "missing-dir" / "out.jsonl"))
+
+
+# -- damaged but checksum-valid frames, damaged side inputs, outputs that cannot be written ------
+
+def _rawx_frames(data: bytes) -> list[tuple[int, bytes]]:
+    """(offset, payload) of every RXM-RAWX frame, by the plain scan."""
+    return [(off, p) for off, c, i, p in reference_scan(data, MAX) if (c, i) == (0x02, 0x15)]
+
+
+def _with_rawx_field(data: bytes, k: int, offset: int, fmt: str, value: float) -> bytes:
+    """The log with one field of its k-th RAWX payload replaced and the checksum remade."""
+    import struct
+
+    off, payload = _rawx_frames(data)[k]
+    p = bytearray(payload)
+    struct.pack_into(fmt, p, offset, value)
+    frame = make_frame(0x02, 0x15, bytes(p))
+    return data[:off] + frame + data[off + len(frame):]
+
+
+@pytest.mark.parametrize("rcv_tow", [float("nan"), float("inf"), -1.0, 1e300])
+def test_a_rawx_time_outside_the_week_loses_only_its_epoch(tmp_path, rcv_tow):
+    data = read_bytes(BUNDLED_LOG)
+    n = len(_rawx_frames(data))
+    path = tmp_path / "tow.ubx"
+    path.write_bytes(_with_rawx_field(data, 30, 0, "<d", rcv_tow))  # rcvTow: R8 at 0
+    epochs = list(skyvis.replay(path))
+    assert len(epochs) == n - 1
+    proc = run_cli(path, "--format", "summary")
+    assert proc.returncode == 0 and b"Traceback" not in proc.stderr
+    assert f"epochs: {n - 1}" in proc.stdout.decode() and "malformed payload 1" in proc.stdout.decode()
+
+
+@pytest.mark.parametrize("pr", [1e300, float("inf"), -2.0e7])
+def test_an_impossible_pseudorange_is_invalid_and_the_json_stays_json(tmp_path, pr):
+    import json
+
+    data = read_bytes(BUNDLED_LOG)
+    path = tmp_path / "pr.ubx"
+    path.write_bytes(_with_rawx_field(data, 30, 16, "<d", pr))  # first measurement's prMes: R8 at 16
+    proc = run_cli(path, "-q")
+    assert proc.returncode == 0
+    def no_constants(c):
+        raise ValueError(f"not JSON: {c}")
+    records = [json.loads(line, parse_constant=no_constants) for line in proc.stdout.decode().splitlines()]
+    hit = records[30]["meas"][0]
+    assert hit["pr_valid"] is False and records[30]["fix"]
+
+
+def test_output_that_is_the_input_is_refused_and_the_log_kept(tmp_path):
+    path = tmp_path / "log.ubx"
+    path.write_bytes(BUNDLED_LOG.read_bytes())
+    _one_clean_error_line(run_cli(path, "-o", path))
+    assert path.read_bytes() == BUNDLED_LOG.read_bytes()
+    keep = tmp_path / "keep.jsonl"
+    keep.write_text("earlier results\n")
+    _one_clean_error_line(run_cli(tmp_path / "missing.ubx", "-o", keep))  # fails before -o is opened
+    assert keep.read_text() == "earlier results\n"
+
+
+def test_a_full_disk_is_one_error_line():
+    _one_clean_error_line(run_cli(BUNDLED_LOG, "-o", "/dev/full"))
+
+
+def test_a_cut_gzip_log_keeps_every_complete_frame(tmp_path):
+    import gzip
+
+    data = read_bytes(BUNDLED_LOG)
+    packed = gzip.compress(data)
+    cut = tmp_path / "cut.ubx.gz"
+    cut.write_bytes(packed[: len(packed) * 9 // 10])
+    plain = tmp_path / "plain.ubx"
+    with gzip.open(cut, "rb") as f:  # independent: what zlib can inflate of the cut stream
+        out = b""
+        try:
+            while chunk := f.read1(1 << 14):
+                out += chunk
+        except EOFError:
+            pass
+    plain.write_bytes(out)
+    from_cut, from_plain = run_cli(cut, "-q"), run_cli(plain, "-q")
+    assert from_cut.returncode == 0 and from_cut.stdout == from_plain.stdout
+    assert 40 < len(from_cut.stdout.splitlines()) < 75
+    assert b"the gzip stream ends early" in from_cut.stderr
+
+
+def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
+    import gzip
+    import os
+    import threading
+
+    expected = run_cli(BUNDLED_LOG, "--no-prescan", "-q").stdout
+    assert run_cli("-", "-q", stdin=gzip.compress(BUNDLED_LOG.read_bytes())).stdout == expected
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=lambda: fifo.write_bytes(BUNDLED_LOG.read_bytes()))
+    writer.start()
+    proc = run_cli(fifo, "-q")
+    writer.join()
+    assert proc.returncode == 0 and proc.stdout == expected  # a FIFO is not prescanned
+
+
+@pytest.mark.parametrize("args", [
+    ["--classifier", "svm", "--cn0-threshold", "20"],
+    ["--classifier", "none", "--cn0-threshold-signal", "GPS:L1C/A=30"],
+    ["--cn0-threshold-signal", "GPS:L2CL=500"],
+    ["--cn0-threshold-signal", "GPS:L1C/A=nan"],
+    ["--skymask", "off", "--skymask-window", "900"],
+    ["--skymask", "off", "--skymask-label-margin", "3"],
+    ["--reference", "ref.csv"],
+    ["--truth", "t.jsonl"],
+    ["--tle-max", "5"],
+    ["--baudrate", "9600"],
+    ["--timeout", "0"],
+], ids=lambda a: " ".join(a))
+def test_options_that_would_do_nothing_are_errors(args):
+    _one_clean_error_line(run_cli(BUNDLED_LOG, *args))
+
+
+def test_a_file_list_that_swallowed_the_source_says_so():
+    proc = run_cli("--nav", "a.rnx", BUNDLED_LOG)
+    _one_clean_error_line(proc)
+    assert b"put the source first" in proc.stderr

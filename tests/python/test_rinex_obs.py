@@ -8,6 +8,7 @@ import gzip
 import math
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -487,3 +488,43 @@ def test_truncated_gzip_keeps_earlier_epochs(tmp_path):
     assert [float(e.meas[0]["pseudorange_m"]) for e in epochs] == \
         [2.1e7 + i for i in range(len(epochs))]
     assert reader.stats["read_errors"] == 1
+
+
+def test_non_finite_values_and_epochs_before_1980_are_malformed(tmp_path):
+    lines = header({"G": ["C1C"]})
+    lines += [epoch_line(7.999, 2), sat_line("G01", [2.1e7]), "G02" + "           inf  ",
+              "> 1970 01 01 00 00  0.0000000  0  1", sat_line("G01", [2.2e7]),
+              epoch_line(8.999, 1), sat_line("G01", [2.1e7 + 1])]
+    reader = read_obs(write(tmp_path, lines))
+    epochs = list(reader)
+    assert [e.meas["sv_id"].tolist() for e in epochs] == [[1], [1]]
+    assert reader.stats["malformed_lines"] == 3  # the inf line, the 1970 epoch line and its satellite line
+
+
+def run_stream(*args):
+    return subprocess.run([sys.executable, "-m", "skyvis.cli.stream", *map(str, args)],
+                          capture_output=True, timeout=300)
+
+
+@needs_hk
+def test_the_cli_reports_what_it_skipped_in_rinex_inputs(tmp_path):
+    nav_n, nav_b = HK_OBS.with_name("hksc1180.19n"), HK_OBS.with_name("hksc1180.19b")
+    lines = HK_OBS.read_text().splitlines()
+    epoch_rows = [i for i, ln in enumerate(lines) if ln.startswith(">")]
+    head = lines[: epoch_rows[0]]
+    body = lines[epoch_rows[0]: epoch_rows[60]]
+    obs = write(tmp_path, head + body[:200] + ["#### damaged ####"] * 3 + body[200:], "damaged.obs")
+    nav = tmp_path / "damaged.19n"
+    nav_lines = nav_n.read_text().splitlines()
+    end = next(i for i, ln in enumerate(nav_lines) if "END OF HEADER" in ln)
+    assert "1.100000000000D+02" in nav_lines[end + 2]  # the first record's IODE
+    nav_lines[end + 2] = nav_lines[end + 2].replace("1.100000000000D+02", "1.1000000000x0D+02")
+    nav.write_text("\n".join(nav_lines) + "\n")
+    proc = run_stream(obs, "--nav", nav, nav_b, "--format", "summary")
+    err = proc.stderr.decode()
+    assert proc.returncode == 0 and "Traceback" not in err
+    assert f"warning: {obs}: damaged input skipped (malformed lines 3)" in err
+    assert f"warning: {nav}: damaged input skipped (malformed records 1, the first at line {end + 3})" in err
+    # Repeating --nav adds the files, as one list does.
+    one = run_stream(obs, "--nav", nav_n, nav_b, "-q").stdout
+    assert run_stream(obs, "--nav", nav_n, "--nav", nav_b, "-q").stdout == one

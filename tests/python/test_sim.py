@@ -164,6 +164,31 @@ BAD = [
      "[[points]]\nname='A02'\nlat=35.657224187114636\nlon=139.70260376599265\n", "inside"),
     ("not toml", "this is = = not toml", "not valid TOML"),
 ]
+# Values of the right key but the wrong kind: each one a clear line, never a traceback or a
+# silent reading (bool("no") is True, int(1.7) is 1, a name with '/' writes outside -o).
+_CANYON = ("[scenario]\nephemeris='@SFRBX@'\n@SC@[city]\nstreet_width_m=10\nheight_left_m=@H@\nheight_right_m=1\n"
+           "lat=50\nlon=10\n[[points]]\nname=@NAME@\nlat=50\nlon=10\n@MORE@")
+
+
+def _canyon(sc="", h="1", name="'A'", more=""):
+    return _CANYON.replace("@SC@", sc).replace("@H@", h).replace("@NAME@", name).replace("@MORE@", more)
+
+
+BAD += [
+    ("seed text", _canyon(sc="seed='abc'\n"), "seed must be an integer"),
+    ("seed float", _canyon(sc="seed=1.7\n"), "seed must be an integer"),
+    ("name with a slash", _canyon(sc="name='a/b'\n"), "names the output files"),
+    ("point name escaping -o", _canyon(name="'../../x'"), "names the output files"),
+    ("two points of one name", _canyon(more="[[points]]\nname='A'\nlat=50\nlon=10\n"), "names must differ"),
+    ("negative building", _canyon(h="-10"), "height_left_m = -10 is outside"),
+    ("noise text", _canyon(more="[signal]\ncn0_noise_db='abc'\n"), "cn0_noise_db must be a finite number"),
+    ("noise negative", _canyon(more="[signal]\ncn0_noise_db=-5.0\n"), "cn0_noise_db must be >= 0"),
+    ("threshold nan", _canyon(more="[signal]\ntracking_threshold_dbhz=nan\n"), "must be a finite number"),
+    ("noise flag text", _canyon(more="[signal]\nnoise='yes'\n"), "noise must be true or false"),
+    ("nav_pvt text", _canyon(more="[output]\nnav_pvt='no'\n"), "nav_pvt must be true or false"),
+    ("waypoint text", _canyon(more="[trajectory]\nwaypoints=[['a','b'],[1,2]]\n"), "lat must be a number"),
+    ("waypoint off the Earth", _canyon(more="[trajectory]\nwaypoints=[[95,500],[96,501]]\n"), "lat = 95 is outside"),
+]
 
 
 @needs_shared

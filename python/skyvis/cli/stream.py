@@ -43,6 +43,13 @@ def _positive(value: str) -> float:
     return v
 
 
+def _timeout(value: str) -> float:
+    v = float(value)
+    if not 0 < v <= 3600:  # 0 would poll the port in a busy loop
+        raise argparse.ArgumentTypeError(f"must be in (0, 3600] seconds, not {value}")
+    return v
+
+
 def _systems(value: str) -> str:
     try:
         systems_mask(value)
@@ -55,6 +62,8 @@ class _Parser(argparse.ArgumentParser):
     """Argument errors as the one line every other error gets (no usage block)."""
 
     def error(self, message: str) -> None:
+        if "required: source" in message and any(a in sys.argv for a in ("--nav", "--tle")):
+            message += " (--nav and --tle take every file after them: put the source first, or end the list with --)"
         sys.stderr.write(f"{PROG}: error: {message} (see --help)\n")
         sys.exit(EXIT_INPUT)
 
@@ -62,16 +71,17 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog=PROG,
-        description="Stream u-blox UBX (file, .ubx.gz, stdin '-', or serial port) through skyvis.",
+        description="Stream u-blox UBX (file, .ubx.gz, stdin '-', or serial port) or a RINEX 3 observation file "
+                    "through skyvis.",
     )
     p.add_argument("source", help="UBX log (.ubx, .ubx.gz), RINEX 3 observation file, '-' for stdin, "
                                   "or a serial port / pyserial URL")
     p.add_argument("--format", choices=["jsonl", "csv", "csv-meas", "nmea", "summary"], default="jsonl",
                    help="output: jsonl (one object per epoch), csv (one row per satellite), csv-meas (one row "
                         "per signal), nmea (GGA+GSA+GSV+RMC), summary (default jsonl)")
-    p.add_argument("--nav", nargs="+", metavar="FILE", default=[],
+    p.add_argument("--nav", nargs="+", action="extend", metavar="FILE", default=[],
                    help="RINEX 3 navigation files: the sets nearest each epoch are used (a serial port: "
-                        "the newest of each satellite)")
+                        "the newest of each satellite); repeatable")
     p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights), wls (default) or wls-ne (WLS without the satellites classified NLOS)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="cn0-elevation",
                    help="WLS weights: cn0-elevation (Realini & Reguzzoni, default) or elevation (RTKLIB model)")
@@ -86,30 +96,31 @@ def build_parser() -> argparse.ArgumentParser:
                         "C/N0, elevation, normalised residual, pseudorange-rate consistency) or none")
     p.add_argument("--svm-model", metavar="FILE",
                    help="SVM model for --classifier svm (default: the model shipped with skyvis)")
-    p.add_argument("--cn0-threshold", type=float, default=35.0, metavar="DBHZ",
+    p.add_argument("--cn0-threshold", type=float, metavar="DBHZ",
                    help="C/N0 below which a signal is NLOS for --classifier cn0 (default 35 dB-Hz)")
     p.add_argument("--cn0-threshold-signal", action="append", default=[], metavar="GNSS:SIG=DBHZ",
                    help="threshold of one signal, e.g. GPS:L2CL=30 (repeatable)")
     p.add_argument("--skymask", choices=SKYMASK_METHODS, default="spline",
                    help="skymask estimator from the labelled satellites: spline (paper 000, default), svm "
                         "(paper 001) or off")
-    p.add_argument("--skymask-window", type=float, default=0.0, metavar="S",
+    p.add_argument("--skymask-window", type=float, metavar="S",
                    help="accumulate the satellites of the last S seconds for the skymask (default 0: each "
                         "epoch on its own; a fix that moves resets the window)")
     p.add_argument("--skymask-label-margin", type=float, metavar="SCORE",
                    help="leave satellites whose classifier score is within SCORE of the decision out of the "
                         "skymask (default: 5 dB for --classifier cn0, 0 for svm)")
     p.add_argument("--skymask-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="estimator parameter, e.g. p=1e-6 or sigma_deg=10 (repeatable; names in skyvis.skymask)")
+                   help="estimator parameter, e.g. p=1e-6 (spline) or sigma_deg=10 (svm) (repeatable; names in "
+                        "skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
                    help="simulator truth (.truth.jsonl): the skyplot draws the true skymask beside the estimate")
-    p.add_argument("--tle", nargs="+", metavar="FILE", default=[],
+    p.add_argument("--tle", nargs="+", action="extend", metavar="FILE", default=[],
                    help="two-line element files: LEO satellites (SGP4) join the skymask as extra points; their "
                         "visibility comes from --truth (receivers do not measure LEO yet)")
     p.add_argument("--tle-time", metavar="UTC",
                    help="UTC of the LEO sky at the first epoch, e.g. 2024-07-16T12:00:00Z (default: the truth "
                         "file's LEO time, else the log's own time)")
-    p.add_argument("--tle-max", type=int, default=200, metavar="N",
+    p.add_argument("--tle-max", type=int, metavar="N",
                    help="LEO points per epoch at most (the subset spread most evenly over the sky; default 200)")
     p.add_argument("--no-prescan", action="store_true",
                    help="for a UBX file: do not read its navigation data in a first pass (then early epochs "
@@ -119,8 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reference trajectory CSV (week,tow,lat,lon,h or headered tow/lat/lon/height) for "
                         "the error plot")
     p.add_argument("-o", "--output", help="write to FILE instead of stdout")
-    p.add_argument("--baudrate", type=int, default=DEFAULT_BAUDRATE, help=f"serial baud rate (default {DEFAULT_BAUDRATE})")
-    p.add_argument("--timeout", type=_positive, default=1.0, help="serial read timeout [s] (default 1)")
+    p.add_argument("--baudrate", type=int, help=f"serial baud rate (default {DEFAULT_BAUDRATE})")
+    p.add_argument("--timeout", type=_timeout, default=1.0, help="serial read timeout [s] (default 1)")
     p.add_argument(
         "--reconnect-timeout", type=_positive, default=DEFAULT_RECONNECT_S,
         help=f"how long to retry a lost serial port before exiting [s] (default {DEFAULT_RECONNECT_S:g})",
@@ -143,6 +154,8 @@ def _signal_thresholds(specs: list[str]) -> dict:
             threshold = float(value)
         except ValueError:
             raise SkyvisError(f"--cn0-threshold-signal {spec!r}: expected GNSS:SIGNAL=DBHZ, e.g. GPS:L2CL=30") from None
+        if not 0.0 <= threshold <= 100.0:
+            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: the threshold must be in [0, 100] dB-Hz")
         ids = [(g, k) for g in range(8) for k in range(16)
                if _core.gnss_name(g).lower() == gnss.lower() and _core.signal_name(g, k).lower() == sig.lower()]
         if not ids:
@@ -193,6 +206,8 @@ def _leo_source(args: argparse.Namespace, true_skymask, truth_leo_time):
     if true_skymask is None:
         raise SkyvisError("--tle needs --truth FILE: LEO visibility comes from the simulator until receivers "
                           "measure LEO signals")
+    if args.tle_max is None:
+        args.tle_max = 200
     if args.tle_max < 1:
         raise SkyvisError(f"--tle-max must be >= 1, not {args.tle_max}")
     leo_time = truth_leo_time
@@ -215,11 +230,118 @@ def _error(message: str) -> None:
 
 def _open_output(path: Optional[str]) -> IO[str]:
     if path is None or path == "-":
+        if sys.stdout is None:
+            raise SkyvisError("standard output is closed: give -o FILE")
         return sys.stdout
     try:
         return open(path, "w", encoding="utf-8", newline="")
     except OSError as exc:
         raise SkyvisError(f"cannot write {path}: {exc.strerror}") from None
+
+
+def _input_paths(args: argparse.Namespace) -> list[str]:
+    paths = [args.source, *args.nav, *args.tle, args.truth, args.reference, args.svm_model]
+    return [p for p in paths if p and p != "-"]
+
+
+def _check_output(args: argparse.Namespace) -> None:
+    """Before the replay (the file itself is opened at the first record): -o must be writable,
+    and not one of the inputs, which opening it would truncate."""
+    if not args.output or args.output == "-":
+        return
+    if os.path.isdir(args.output):
+        raise SkyvisError(f"cannot write {args.output}: Is a directory")
+    parent = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(parent):
+        raise SkyvisError(f"cannot write {args.output}: No such directory {parent}")
+    if not os.access(args.output if os.path.exists(args.output) else parent, os.W_OK):
+        raise SkyvisError(f"cannot write {args.output}: Permission denied")
+    if not os.path.exists(args.output):
+        return
+    for path in _input_paths(args):
+        try:
+            same = os.path.samefile(args.output, path)
+        except OSError:
+            continue
+        if same:
+            raise SkyvisError(f"-o {args.output} is the input {path}: refusing to overwrite it")
+
+
+def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
+    """Options that would have no effect with the others given are errors, not ignored."""
+    if args.classifier != "cn0":
+        if args.cn0_threshold is not None:
+            raise SkyvisError(f"--cn0-threshold applies to --classifier cn0, not {args.classifier}")
+        if args.cn0_threshold_signal:
+            raise SkyvisError(f"--cn0-threshold-signal applies to --classifier cn0, not {args.classifier}")
+    if args.skymask == "off":
+        for given, name in ((args.skymask_window is not None, "--skymask-window"),
+                            (args.skymask_label_margin is not None, "--skymask-label-margin"),
+                            (bool(args.tle), "--tle")):
+            if given:
+                raise SkyvisError(f"{name} needs a skymask estimator, not --skymask off")
+    if args.reference and not args.plot:
+        raise SkyvisError("--reference is drawn in the error plot: it needs --plot DIR")
+    if args.truth and not (args.plot or args.tle):
+        raise SkyvisError("--truth is used by --plot (the true skymask) and --tle (LEO visibility): give one")
+    if args.tle_max is not None and not args.tle:
+        raise SkyvisError("--tle-max needs --tle")
+    if args.baudrate is not None and not serial_mode:
+        raise SkyvisError(f"--baudrate applies to a serial port, not {args.source}")
+
+
+class _Output:
+    """The output file, opened at the first record: an input that fails before it leaves an
+    existing file as it was. Write errors (disk full, a closed pipe aside) are one-line errors."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self._args = args
+        self.out: Optional[IO[str]] = None
+        self.writer = None
+
+    def _guard(self, fn, *a, **kw):
+        try:
+            return fn(*a, **kw)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise SkyvisError(f"cannot write {self._args.output or 'to standard output'}: "
+                              f"{exc.strerror or exc}") from None
+
+    def _open(self):
+        if self.writer is None:
+            self.out = _open_output(self._args.output)
+            self.writer = _writer(self._args.format, self.out)
+        return self.writer
+
+    def write(self, epoch) -> None:
+        self._guard(lambda: self._open().write(epoch))
+
+    def finish(self, engine: Engine) -> None:
+        self._guard(lambda: _finish(self._open(), engine, self._args))
+        if self.out is not None and self.out is not sys.stdout:
+            out, self.out = self.out, None
+            self._guard(out.close)
+
+    def close(self) -> None:
+        if self.out is not None and self.out is not sys.stdout:
+            try:
+                self.out.close()
+            except OSError:
+                pass
+
+
+def _warn_damaged_inputs(engine: Engine, args: argparse.Namespace) -> None:
+    """Records of RINEX inputs that were skipped (the UBX counters cover the log itself); shown
+    with --quiet too, which silences the counters only."""
+    for path, counts in engine.input_damage.items():
+        if counts.get("gzip_stream_ended_early"):
+            sys.stderr.write(f"{PROG}: warning: {path}: the gzip stream ends early; the frames before the cut "
+                             "were used\n")
+            continue
+        what = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counts.items() if k != "first_error_line")
+        where = f", the first at line {counts['first_error_line']}" if counts.get("first_error_line") else ""
+        sys.stderr.write(f"{PROG}: warning: {path}: damaged input skipped ({what}{where})\n")
 
 
 def _finish(writer, engine: Engine, args: argparse.Namespace) -> None:
@@ -241,6 +363,9 @@ def _writer(fmt: str, out: IO[str]):
 
 
 def run(args: argparse.Namespace) -> int:
+    serial_mode = _is_serial(args.source)
+    _check_options(args, serial_mode)
+    _check_output(args)
     if not -90.0 <= args.elevation_mask < 90.0:
         raise SkyvisError(f"--elevation-mask must be in [-90, 90) degrees, not {args.elevation_mask:g}")
     if args.svm_model and args.classifier != "svm":
@@ -248,10 +373,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         engine = Engine(mode=args.mode, weighting=args.weighting, elevation_mask_deg=args.elevation_mask,
                         systems=args.systems, raim=not args.no_raim, classifier=args.classifier,
-                        cn0_threshold=args.cn0_threshold,
+                        cn0_threshold=35.0 if args.cn0_threshold is None else args.cn0_threshold,
                         cn0_thresholds=_signal_thresholds(args.cn0_threshold_signal), svm_model=args.svm_model,
                         skymask=args.skymask, skymask_params=_skymask_params(args.skymask_param),
-                        skymask_window_s=args.skymask_window, skymask_label_margin=args.skymask_label_margin)
+                        skymask_window_s=args.skymask_window or 0.0, skymask_label_margin=args.skymask_label_margin)
     except ValueError as exc:
         raise SkyvisError(str(exc)) from None
     if args.plot:  # fail before a long replay, not after it
@@ -274,7 +399,6 @@ def run(args: argparse.Namespace) -> int:
         engine.set_sky_point_source(_leo_source(args, true_skymask, truth_leo_time))
     elif args.tle_time:
         raise SkyvisError("--tle-time needs --tle")
-    serial_mode = _is_serial(args.source)
     progress = None
     if not serial_mode and not args.no_progress and args.source != "-" and sys.stderr.isatty():
         progress = Progress()
@@ -282,20 +406,19 @@ def run(args: argparse.Namespace) -> int:
         for path in args.nav:
             engine.load_rinex_nav(path)
         epochs = open_serial(
-            args.source, args.baudrate, timeout=args.timeout, reconnect_s=args.reconnect_timeout,
+            args.source, args.baudrate or DEFAULT_BAUDRATE, timeout=args.timeout, reconnect_s=args.reconnect_timeout,
             engine=engine, on_event=lambda msg: sys.stderr.write(f"{PROG}: {msg}\n"),
         )
     else:
         epochs = replay(args.source, engine=engine, progress=progress, nav=args.nav,
                         prescan=False if args.no_prescan else None)
-    out = _open_output(args.output)
-    writer = _writer(args.format, out)
+    output = _Output(args)
     records: list[dict] = []
     code = EXIT_OK
     try:
         try:
             for epoch in epochs:
-                writer.write(epoch)
+                output.write(epoch)
                 if args.plot:
                     records.append(epoch_record(epoch))
         except SerialLost as exc:
@@ -303,22 +426,26 @@ def run(args: argparse.Namespace) -> int:
             code = EXIT_LOST
         except KeyboardInterrupt:
             for epoch in engine.flush():
-                writer.write(epoch)
+                output.write(epoch)
             code = EXIT_INTERRUPTED
         finally:
             if progress is not None:
                 progress.finish()
         # A bad input (SourceError above) gets exactly one error line: no summary, no counters.
-        _finish(writer, engine, args)
+        output.finish(engine)
+        _warn_damaged_inputs(engine, args)
         if args.plot:
-            from skyvis.plot import write_plots
+            from skyvis.plot import reference_coverage, write_plots
+
+            if reference is not None and records and reference_coverage(records, reference) == 0:
+                sys.stderr.write(f"{PROG}: warning: {args.reference} covers none of the {len(records)} epochs: "
+                                 "position.png has no errors to draw\n")
 
             for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):
                 if not args.quiet:
                     sys.stderr.write(f"{PROG}: wrote {path}\n")
     finally:
-        if out is not sys.stdout:
-            out.close()
+        output.close()
     return code
 
 

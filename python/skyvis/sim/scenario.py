@@ -134,6 +134,29 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
     return v
 
 
+def _int(table: dict, key: str, where: str, default: int) -> int:
+    v = table.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ScenarioError(f"[{where}] {key} must be an integer, not {v!r}")
+    return v
+
+
+def _bool(table: dict, key: str, where: str, default: bool) -> bool:
+    v = table.get(key, default)
+    if not isinstance(v, bool):
+        raise ScenarioError(f"[{where}] {key} must be true or false, not {v!r}")
+    return v
+
+
+def _name(value: Any, where: str) -> str:
+    """A name that becomes part of output file names: no path separators, not hidden or empty."""
+    if (not isinstance(value, str) or not value.strip() or value.startswith(".")
+            or any(c in value for c in "/\\") or not value.isprintable()):
+        raise ScenarioError(f"{where} name {value!r}: it names the output files, so no '/', '\\', "
+                            "leading '.' or control characters")
+    return value
+
+
 def _systems(value: Any, where: str) -> str:
     """RINEX system letters, upper case, checked as the engine checks them (systems_mask)."""
     from skyvis.engine import systems_mask
@@ -231,20 +254,34 @@ def load(path: Union[str, Path]) -> Scenario:
     else:
         for k in ("street_width_m", "height_left_m", "height_right_m", "lat", "lon"):
             _need(city, k, "city (canyon)")
+        _num(city, "street_width_m", "city", None, 1.0, 1000.0)
+        _num(city, "height_left_m", "city", None, 0.0, 1000.0)
+        _num(city, "height_right_m", "city", None, 0.0, 1000.0)
+        _num(city, "lat", "city", None, -90, 90)
+        _num(city, "lon", "city", None, -180, 180)
 
     points = []
     for i, p in enumerate(doc.get("points", [])):
         where = f"points #{i + 1}"
         _check_keys(p, _POINT, where)
-        points.append(Point(str(p.get("name", f"P{i + 1}")), _num(p, "lat", where, None, -90, 90),
+        points.append(Point(_name(p.get("name", f"P{i + 1}"), f"[{where}]"), _num(p, "lat", where, None, -90, 90),
                             _num(p, "lon", where, None, -180, 180),
                             _num(p, "height_above_ground_m", where, 1.5, 0.0, 500.0)))
+    names = [p.name for p in points]
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"[[points]] names must differ (they name the output files): {names}")
     trajectory = doc.get("trajectory")
     if trajectory is not None:
         _check_keys(trajectory, _TRAJ, "trajectory")
         wps = _need(trajectory, "waypoints", "trajectory", list)
         if len(wps) < 2 or not all(isinstance(w, list) and len(w) == 2 for w in wps):
             raise ScenarioError("[trajectory] waypoints must be at least two [lat, lon] pairs")
+        for k, (lat, lon) in enumerate(wps):
+            _num({"lat": lat, "lon": lon}, "lat", f"trajectory waypoint #{k + 1}", None, -90, 90)
+            _num({"lat": lat, "lon": lon}, "lon", f"trajectory waypoint #{k + 1}", None, -180, 180)
+        if "name" in trajectory:
+            _name(trajectory["name"], "[trajectory]")
+        _num(trajectory, "height_above_ground_m", "trajectory", 1.5, 0.0, 500.0)
         _num(trajectory, "speed_m_s", "trajectory", 5.0, 0.1, 60.0)
     if not points and trajectory is None:
         raise ScenarioError("no receiver: give [[points]] or a [trajectory]")
@@ -258,13 +295,13 @@ def load(path: Union[str, Path]) -> Scenario:
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"[signal] {exc}") from None
     return Scenario(
-        path=path, name=str(sc.get("name", path.stem)), ephemeris=ephemeris, start=start,
+        path=path, name=_name(sc.get("name", path.stem), "[scenario]"), ephemeris=ephemeris, start=start,
         duration_s=_num(sc, "duration_s", "scenario", 60.0, 1.0, 86400.0),
         rate_hz=_num(sc, "rate_hz", "scenario", 1.0, 0.1, 20.0), systems=systems.upper(),
-        seed=int(sc.get("seed", 1)), city=city, points=points, trajectory=trajectory,
+        seed=_int(sc, "seed", "scenario", 1), city=city, points=points, trajectory=trajectory,
         clock_bias_s=_num(receiver, "clock_bias_s", "receiver", 1e-4, -1e-3, 1e-3),
         clock_drift_s_s=_num(receiver, "clock_drift_s_s", "receiver", 2e-8, -1e-5, 1e-5),
-        signal=signal, nav_pvt=bool(output.get("nav_pvt", False)), tle=tle,
+        signal=signal, nav_pvt=_bool(output, "nav_pvt", "output", False), tle=tle,
         tle_time_s=tle_time_s, ephemeris_tle=ephemeris_tle)
 
 

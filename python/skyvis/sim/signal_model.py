@@ -56,7 +56,19 @@ class SignalParams:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown [signal] keys: {', '.join(sorted(unknown))} (known: {', '.join(sorted(known))})")
-        return cls(**d)
+        for key, value in d.items():
+            if key == "noise":
+                if not isinstance(value, bool):
+                    raise ValueError(f"noise must be true or false, not {value!r}")
+            elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{key} must be a finite number, not {value!r}")
+            elif value < 0 and key not in _SIGNED:
+                raise ValueError(f"{key} must be >= 0, not {value!r}")
+        return cls(**{k: (v if k == "noise" else float(v)) for k, v in d.items()})
+
+
+#: Parameters that may be negative (none yet: levels in dB-Hz, losses, noise and times are >= 0).
+_SIGNED: frozenset = frozenset()
 
 
 @dataclass
