@@ -195,9 +195,10 @@ void Engine::on_frame(const ubx::Frame& frame) {
       if (n >= 8 && n == 8 + 12 * ubx::u1(p + 5)) on_nav_time(ubx::u4(p));
       s = ubx::decode_nav_sat(p, n, navsat_);
       if (s == Status::CapacityExceeded) stats_.dropped_navsat_svs += navsat_.dropped;
-      if (s != Status::Ok && s != Status::CapacityExceeded) break;
-      have_navsat_ = true;
-      if (pending_ && matches_pending(navsat_.iTOW)) result_.sky_view = &navsat_;
+      // The message is overwritten whatever it holds: the pending epoch keeps it only if it is
+      // its own (not an earlier epoch's that came late, not a damaged one).
+      have_navsat_ = s == Status::Ok || s == Status::CapacityExceeded;
+      if (pending_) result_.sky_view = have_navsat_ && matches_pending(navsat_.iTOW) ? &navsat_ : nullptr;
       break;
     case k(ubx::kClassNav, ubx::kIdNavEoe):
       if (n != 4) {
@@ -230,7 +231,7 @@ void Engine::on_nav_time(std::uint32_t iTOW_ms) {
 }
 
 void Engine::begin_epoch(std::uint16_t week, double tow_s) {
-  // Field by field: a temporary EpochResult would put ~30 KB on the stack.
+  // Field by field: a temporary EpochResult would put ~15 KB on the stack.
   result_.sequence = stats_.epochs;
   result_.week = week;
   result_.tow_s = tow_s;
@@ -251,6 +252,9 @@ void Engine::on_rawx(const std::uint8_t* payload) {
   begin_epoch(rawx_.week, rawx_.rcvTow);
   result_.leap_s = rawx_.leapS;
   result_.leap_s_valid = (rawx_.recStat & 0x01) != 0;
+  // GLONASS times are UTC(SU) + 3 h: the receiver's own leap second (when it has one) places
+  // them in GPS time, not the decoder's fixed default.
+  if (result_.leap_s_valid && rawx_.leapS >= 0 && rawx_.leapS <= 60) nav_decoder_.set_glonass_leap_seconds(rawx_.leapS);
   result_.clock_reset = (rawx_.recStat & 0x02) != 0;
   result_.rawx_version = rawx_.version;
   // Straight into the epoch's table (no RxmRawx copy in between).
@@ -281,8 +285,9 @@ void Engine::attach_receiver_fix() {
   if (have_navsat_ && matches_pending(navsat_.iTOW)) result_.sky_view = &navsat_;
 }
 
-void Engine::process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
-                                  EpochSink& sink) {
+Status Engine::process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
+                                    EpochSink& sink) {
+  if (!(tow_s >= 0.0 && tow_s <= kSecondsPerWeek)) return Status::InvalidArgument;
   sink_ = &sink;
   if (pending_) emit_pending();
   begin_epoch(week, tow_s);
@@ -292,6 +297,7 @@ void Engine::process_measurements(std::uint16_t week, double tow_s, Span<const M
   stats_.dropped_measurements += result_.dropped_measurements;
   emit_pending();
   sink_ = nullptr;
+  return Status::Ok;
 }
 
 void Engine::emit_pending() {
@@ -315,11 +321,12 @@ void Engine::process_epoch() {
       result_.solution.fix) {
     std::uint16_t excluded = 0, kept = 0;
     std::uint8_t systems = 0;  // u-blox gnssIds of the LOS satellites the fix used
-    std::uint8_t seen[8][64] = {};  // count satellites, not signals
+    std::uint8_t seen[kSatTableGnssIds][kSatTableSvIds] = {};  // count satellites, not signals
     for (std::size_t i = 0; i < result_.meas.size(); ++i) {
       const Measurement& m = result_.meas[i];
       include_[i] = m.label != static_cast<std::int8_t>(Label::Nlos);
-      if (!m.used || m.gnss_id >= 8 || m.sv_id >= 64 || seen[m.gnss_id][m.sv_id]) continue;
+      if (!m.used || m.gnss_id >= kSatTableGnssIds || m.sv_id >= kSatTableSvIds || seen[m.gnss_id][m.sv_id])
+        continue;
       seen[m.gnss_id][m.sv_id] = 1;
       if (include_[i]) {
         ++kept;

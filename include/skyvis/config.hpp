@@ -89,8 +89,8 @@
 #endif
 
 // Receiver clock unknowns of the position solver, one per constellation with its own system time:
-// GPS, GLONASS, Galileo, BeiDou, QZSS, NavIC — every system an F9/X20 tracks. At most 8: the
-// solver reports the systems it used as a uint8 bit mask.
+// GPS (and QZSS, which keeps GPS time), GLONASS, Galileo, BeiDou, NavIC and one for any other
+// (solution.hpp ClockSystem). At most 8: the solver reports the systems it used as a uint8 bit mask.
 #ifndef SKYVIS_MAX_CLOCK_SYSTEMS
 #define SKYVIS_MAX_CLOCK_SYSTEMS 6
 #endif
@@ -104,7 +104,7 @@
 #endif
 
 // SVM (classify/svm.hpp). Training points per SmoTrainer::train: a few hundred labelled LOS/NLOS
-// measurements (one urban drive of ~60 s x ~8 satellites); the trainer's scratch is ~33 KB at 512.
+// measurements (one urban drive of ~60 s x ~8 satellites); the trainer's scratch is ~155 KiB at 512 (mostly its cache of 64 kernel rows, classify/svm.hpp).
 #ifndef SKYVIS_MAX_SVM_POINTS
 #define SKYVIS_MAX_SVM_POINTS 512
 #endif
@@ -112,8 +112,8 @@
 #ifndef SKYVIS_MAX_SVM_FEATURES
 #define SKYVIS_MAX_SVM_FEATURES 8
 #endif
-// Support vectors kept in an SvmModel (static memory: 256 x (8 + 2) x 4 B = 10 KiB); half the
-// training capacity, as overlapping classes at C ~ 1 keep 20-50 % of the points.
+// Support vectors kept in an SvmModel (static memory: 128 x (8 + 1) x 4 B = 4.6 KiB); a quarter
+// of the training capacity, as overlapping classes at C ~ 1 keep 20-50 % of the points.
 #ifndef SKYVIS_MAX_SUPPORT_VECTORS
 #define SKYVIS_MAX_SUPPORT_VECTORS 128
 #endif
@@ -158,6 +158,12 @@ constexpr std::size_t kMaxSkymaskPoints = SKYVIS_MAX_SKYMASK_POINTS;
 /// Skymask resolution: one boundary elevation per degree of azimuth, element i for azimuth i+1°
 /// (paper 000: ol(az), az = 1°, 2°, …, 360°). Not a capacity: part of the output format.
 constexpr std::size_t kSkymaskBins = 360;
+/// Per-satellite lookup tables of an epoch (satellite table, classifier, WLS-NE counts) are
+/// indexed by u-blox gnssId × svId: gnssId 0–7, svId 0–63. Not a capacity of the input:
+/// satellites outside (SBAS PRN 120–158, an unknown slot 255) stay in the measurements and are
+/// counted in dropped_sky_satellites instead of being listed.
+constexpr std::size_t kSatTableGnssIds = 8;
+constexpr std::size_t kSatTableSvIds = 64;
 
 static_assert(kMaxUbxPayload >= 100, "payload buffer must hold at least NAV-PVT (92 bytes)");
 static_assert(kMaxUbxPayload <= 65535, "UBX length field is 16 bits");

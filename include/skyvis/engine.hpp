@@ -57,9 +57,10 @@ class Engine : private ubx::FrameHandler {
 
   /// Runs one epoch of measurements that did not come as UBX (e.g. RINEX observations) through
   /// the same stages and emits it; a pending UBX epoch is emitted first. Rows beyond
-  /// kMaxMeasurements are counted as dropped. `week`/`tow_s`: receiver time tag, GPS time.
-  void process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
-                            EpochSink& sink);
+  /// kMaxMeasurements are counted as dropped. `week`/`tow_s`: receiver time tag, GPS time;
+  /// InvalidArgument (and nothing emitted) for a tow_s outside [0, 604800] s.
+  Status process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
+                              EpochSink& sink);
 
   const EngineStats& stats() const { return stats_; }
   /// Latest UBX-NAV-SAT (the receiver's sky view), or nullptr before the first.

@@ -369,8 +369,9 @@ void bind_engine(py::module_& m) {
           "process_measurements",
           [](Engine& self, std::uint16_t week, double tow, py::array_t<Measurement, py::array::c_style> rows) {
             CollectingSink sink;
-            self.process_measurements(week, tow, Span<const Measurement>(rows.data(), static_cast<std::size_t>(rows.size())),
-                                      sink);
+            if (self.process_measurements(week, tow, Span<const Measurement>(rows.data(), static_cast<std::size_t>(rows.size())),
+                                          sink) != Status::Ok)
+              throw py::value_error("tow must be a time of week in [0, 604800] s");
             return to_list(sink);
           },
           py::arg("week"), py::arg("tow"), py::arg("meas"),

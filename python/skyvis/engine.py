@@ -255,7 +255,8 @@ class Engine:
 
     def process_measurements(self, week: int, tow: float, meas: np.ndarray) -> list[EpochResult]:
         """Run one epoch of measurements from elsewhere (RINEX observations) through the same
-        stages; ``meas`` has dtype :data:`MEASUREMENT_DTYPE`."""
+        stages; ``meas`` has dtype :data:`MEASUREMENT_DTYPE`. ValueError for a tow outside the
+        week."""
         rows = np.ascontiguousarray(meas, dtype=MEASUREMENT_DTYPE)
         out = self._core.process_measurements(int(week), float(tow), rows)
         self._check_sky_source()

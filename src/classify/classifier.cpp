@@ -9,8 +9,8 @@ namespace skyvis::classify {
 
 namespace {
 
-constexpr std::size_t kNumGnssIds = 8;
-constexpr std::size_t kMaxSvId = 64;
+constexpr std::size_t kNumGnssIds = kSatTableGnssIds;  // u-blox gnssId × svId lookup tables
+constexpr std::size_t kMaxSvId = kSatTableSvIds;
 
 std::int8_t label_of(float score) {
   if (!std::isfinite(score)) return static_cast<std::int8_t>(Label::Unknown);
@@ -29,9 +29,16 @@ float ClassifyConfig::threshold_for(std::uint8_t gnss_id, std::uint8_t sig_id) c
 Status ClassifyStage::set_svm_model(const SvmModelFile& file, SvmParseError& why) {
   why = SvmParseError{};
   const SvmModel& m = file.model;
-  if (m.n_features < 1 || m.n_features > static_cast<int>(kMaxSvmFeatures) || m.n_sv < 1) {
-    why.message = "the model has no features or no support vectors";
+  if (m.n_features < 1 || m.n_features > static_cast<int>(kMaxSvmFeatures) || m.n_sv < 1 ||
+      m.n_sv > static_cast<int>(kMaxSupportVectors)) {
+    why.message = "the model has no features or no support vectors, or more than the capacities";
     return Status::InvalidArgument;
+  }
+  for (int k = 0; k < m.n_features; ++k) {
+    if (!(m.scale_std[k] > 0.0f) || !std::isfinite(m.scale_mean[k])) {  // a model built in code, not parsed
+      why.message = "the model's scaling needs a finite mean and a positive std per feature";
+      return Status::InvalidArgument;
+    }
   }
   Feature order[kMaxSvmFeatures];
   for (int k = 0; k < m.n_features; ++k) {

@@ -155,6 +155,9 @@ Status parse_svm_model(const char* text, std::size_t n, SvmModelFile& out, SvmPa
       continue;
     }
     if (equals(key, klen, "features")) {
+      // Once only: the scaling and the vectors are sized by it (a second one would leave
+      // features without a scale).
+      if (have_features) return fail(line_no, "'features' given twice");
       const char* t = nullptr;
       std::size_t len = 0;
       d = 0;
@@ -173,6 +176,7 @@ Status parse_svm_model(const char* text, std::size_t n, SvmModelFile& out, SvmPa
       m.n_features = d;
       have_features = true;
     } else if (equals(key, klen, "classes")) {
+      if (have_classes) return fail(line_no, "'classes' given twice");
       for (auto& name : out.class_names) {
         const char* t = nullptr;
         std::size_t len = 0;
@@ -194,6 +198,7 @@ Status parse_svm_model(const char* text, std::size_t n, SvmModelFile& out, SvmPa
     } else if (equals(key, klen, "scale_mean") || equals(key, klen, "scale_std")) {
       if (!have_features) return fail(line_no, "'features' must come before the scaling");
       const bool mean = key[6] == 'm';
+      if (mean ? have_mean : have_std) return fail(line_no, "scaling given twice");
       float* v = mean ? m.scale_mean : m.scale_std;
       if (!numbers(line, v, d)) return fail(line_no, "expected one number per feature");
       if (!mean) {

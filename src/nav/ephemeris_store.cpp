@@ -11,6 +11,11 @@ namespace skyvis::nav {
 
 namespace {
 
+/// Only newer sets replace the stored one, except when the stored one is more than a day ahead
+/// of the new: no broadcast set is, so it was mis-dated (a wrong week, a damaged but CRC-valid
+/// frame, a record of another day) and would otherwise lock the satellite out.
+constexpr double kMisdatedAhead_s = 86400.0;
+
 constexpr std::uint8_t kGnssGps = 0, kGnssGalileo = 2, kGnssBeidou = 3, kGnssQzss = 5, kGnssGlonass = 6;
 
 /// Seconds between two (week, sow) instants of one time scale.
@@ -136,7 +141,7 @@ StoreResult EphemerisStore::update(const KeplerEphemeris& eph) {
       cur.data_source = static_cast<std::uint8_t>(cur.data_source | eph.data_source);
       return StoreResult::Duplicate;
     }
-    if (dt < 0.0) return StoreResult::Older;
+    if (dt < 0.0 && dt > -kMisdatedAhead_s) return StoreResult::Older;
   }
   push_front(r, eph);
   NavSystem sys;
@@ -156,7 +161,7 @@ StoreResult EphemerisStore::update(const GlonassEphemeris& eph) {
       cur.ln = eph.ln;
       return StoreResult::Duplicate;
     }
-    if (dt < 0.0) return StoreResult::Older;
+    if (dt < 0.0 && dt > -kMisdatedAhead_s) return StoreResult::Older;
   }
   push_front(r, eph);
   ++stats_[NavSystem::Glonass].ephemerides_stored;

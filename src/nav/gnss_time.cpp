@@ -3,6 +3,7 @@
 #include "skyvis/nav/gnss_time.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace skyvis::nav {
 
@@ -10,6 +11,11 @@ GpsTime add_seconds(const GpsTime& t, double dt_s) {
   GpsTime out;
   double sow = t.tow_s + dt_s;
   const double weeks = std::floor(sow / 604800.0);
+  if (!(std::fabs(weeks) < 1e6)) {  // no GNSS time is 20 000 years away: NaN, not an int overflow
+    out.week = t.week;
+    out.tow_s = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
   sow -= weeks * 604800.0;
   out.week = t.week + static_cast<std::int32_t>(weeks);
   out.tow_s = sow;

@@ -66,7 +66,8 @@ bool parse_real(Field f, double& out) {
   buf[f.n] = '\0';
   char* end = nullptr;
   out = std::strtod(buf, &end);
-  return end == buf + f.n && std::isfinite(out);
+  // Beyond ±1e30 no broadcast parameter lies; it would also overflow the float fields.
+  return end == buf + f.n && std::isfinite(out) && std::fabs(out) < 1e30;
 }
 
 /// Integer field; `present` is false for a blank one.
@@ -442,6 +443,7 @@ Status RinexNavReader::convert_glonass(EphemerisStore& store) {
   const double leap_s = static_cast<double>(glo_leap_s_);
   const double toe_gps_s = toe_utc_s + leap_s;
   const double week = std::floor(toe_gps_s / kWeek_s);
+  if (!(week >= 0.0 && week < 65536.0)) return bad(0);  // before 1980 or beyond the week field
   e.week = static_cast<std::uint16_t>(week);
   e.toe_s = toe_gps_s - week * kWeek_s;
   e.tb = static_cast<std::uint16_t>(std::fmod(toe_utc_s + kMoscowOffset_s, kDay_s) / 900.0);

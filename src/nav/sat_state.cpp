@@ -58,7 +58,6 @@ Status kepler_times(const KeplerEphemeris& eph, const GpsTime& t, const KeplerCo
   return Status::Ok;
 }
 
-/// Kepler's equation M = E - e sin E by Newton's method (|ΔE| < 1e-14 in <= 6 steps for e < 0.1).
 /// cos and sin of the Earth's rotation angle ω_e·τ. Signal travel times give angles of ~5e-6
 /// rad, where the Taylor series to the 6th order is exact in double precision (next term
 /// < 1e-24) and far cheaper than the library calls.
@@ -74,6 +73,7 @@ void earth_rotation(double tau_s, double& c, double& s) {
   s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0));
 }
 
+/// Kepler's equation M = E - e sin E by Newton's method (|ΔE| < 1e-14 in <= 6 steps for e < 0.1).
 double eccentric_anomaly(double M_rad, double e) {
   double E = M_rad;
   for (int i = 0; i < 30; ++i) {

@@ -72,7 +72,7 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
                               SvmSkymaskInfo* info_out) {
   SvmSkymaskInfo info;
   if (out == nullptr || !(params.sigma_deg >= 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg >= 0.0f) ||
-      params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f) ||
+      (params.anchor_step_deg > 0.0f && params.anchor_step_deg < 1.0f) || params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f) ||
       (params.readout != SvmReadout::Crossing && params.readout != SvmReadout::PBand))
     return Status::InvalidArgument;
   if (!points_normalised(points, n)) return Status::InvalidArgument;

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "skyvis/engine.hpp"
@@ -154,4 +155,38 @@ TEST_CASE("skymask_label_margin_follows_the_classifier") {
   s.label_margin = -1.0f;
   CHECK(engine->set_skymask_config(s) == skyvis::Status::InvalidArgument);
   CHECK(engine->skymask_config().label_margin == 2.0f);
+}
+
+TEST_CASE("an_epoch_never_carries_another_epochs_nav_sat") {
+  // RAWX at 100 s, its NAV-SAT, then a NAV-SAT of 99 s arriving late (it overwrites the
+  // engine's copy), then the next RAWX: the first epoch must not show the 99 s sky view.
+  auto rawx = [](double tow) {
+    Bytes p(16, 0);
+    std::memcpy(p.data(), &tow, 8);
+    const std::uint16_t week = 2300;
+    std::memcpy(p.data() + 8, &week, 2);
+    p[13] = 1;  // version
+    return skyvis::test::make_frame(0x02, 0x15, p);
+  };
+  auto navsat = [](std::uint32_t itow_ms) {
+    Bytes p(8, 0);
+    std::memcpy(p.data(), &itow_ms, 4);
+    p[4] = 1;  // version, numSvs 0
+    return skyvis::test::make_frame(0x01, 0x35, p);
+  };
+  struct SkyViews final : skyvis::EpochSink {
+    std::vector<long> itow;  // -1: none
+    void on_epoch(const skyvis::EpochResult& e) override {
+      itow.push_back(e.sky_view != nullptr ? static_cast<long>(e.sky_view->iTOW) : -1);
+    }
+  } sink;
+  Bytes d;
+  for (const Bytes& f : {rawx(100.0), navsat(100000), navsat(99000), rawx(101.0), navsat(101000)})
+    d.insert(d.end(), f.begin(), f.end());
+  auto engine = std::make_unique<skyvis::Engine>();
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  REQUIRE(sink.itow.size() == 2);
+  CHECK(sink.itow[0] == -1);
+  CHECK(sink.itow[1] == 101000);
 }

@@ -556,13 +556,21 @@ TEST_CASE("store_keeps_issue_of_data_and_selects_by_time") {
   older.toe_s = 86400.0;
   older.toc_s = 86400.0;
   CHECK(store->update(older) == skyvis::nav::StoreResult::Older);
+  // A set dated a week ahead (a wrong week) does not lock the satellite out: the next real
+  // broadcast, a week "older", replaces it.
+  KeplerEphemeris misdated = e;
+  misdated.iode = 43;
+  misdated.iodc = 43;
+  misdated.week = 2415;
+  REQUIRE(store->update(misdated) == skyvis::nav::StoreResult::Stored);
+  CHECK(store->update(e) == skyvis::nav::StoreResult::Stored);
   KeplerEphemeris next = e;
   next.iode = 42;
   next.iodc = 42;
   next.toe_s = 100800.0;
   next.toc_s = 100800.0;
   CHECK(store->update(next) == skyvis::nav::StoreResult::Stored);
-  CHECK(store->stats()[NavSystem::Gps].ephemerides_stored == 2);
+  CHECK(store->stats()[NavSystem::Gps].ephemerides_stored == 4);
 
   CHECK(store->select(0, 5, 2414, 100000.0, out) == skyvis::Status::Ok);
   CHECK(out->iode == 42);

@@ -635,6 +635,21 @@ TEST_CASE("glonass_305_record_utc_to_gps_and_sign_of_tau") {
   CHECK(e->NT == 366 + 365 + 365 + 31 + 28 + 31 + 28);
 }
 
+TEST_CASE("glonass_record_before_1980_is_malformed") {
+  // Its GPS week would be negative (and not fit the week field): refused, not wrapped.
+  Feed f;
+  f.line("     3.05           N: GNSS NAV DATA    R: GLONASS          RINEX VERSION / TYPE");
+  f.line("                                                            END OF HEADER");
+  f.line(rline("R07 1970 01 01 00 15 00", {-1.5e-05, 9.1e-13, 840.0}));
+  f.line(rline("    ", {1.23e+04, -1.5, 0.0, 0.0}));
+  f.line(rline("    ", {-1.1e+04, 2.4, 9.3e-10, 5.0}));
+  f.line(rline("    ", {1.9e+04, 1.3, -2.8e-09, 2.0}));
+  f.line(rline("    ", {0.0, 2.8e-09, 3.0, 1.0}));
+  REQUIRE(f.finish() == Status::Ok);
+  CHECK(f.stats()[NavSystem::Glonass].malformed == 1);
+  CHECK(f.store->latest_glonass(7) == nullptr);
+}
+
 TEST_CASE("time_window_keeps_only_matching_toes") {
   RinexNavOptions o;
   o.window_start = GpsTime{2050, 561600.0};
@@ -676,6 +691,7 @@ TEST_CASE("test_garbage_numbers") {
       "     1.10000000000.D+02-4.709375000000D+01 4.164458999867D-09 2.214944693794D+00",  // two dots
       "     1.100000000000D+02--4.70937500000D+01 4.164458999867D-09 2.214944693794D+00",  // two signs
       "     1.105000000000D+02-4.709375000000D+01 4.164458999867D-09 2.214944693794D+00",  // IODE 110.5
+      "     1.100000000000D+02-4.709375000000D+01 4.16445899986D+300 2.214944693794D+00",  // beyond float
   };
   for (const char* bad : bad_lines) {
     INFO(bad);

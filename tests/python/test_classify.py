@@ -253,6 +253,9 @@ def test_bad_classifier_options_give_one_line_and_exit_2(args, message):
      "support_vectors 1\n1 0\n", "a feature the engine does not compute"),
     ("skyvis-svm 1\nfeatures cn0_dbhz\nclasses cat dog\ngamma 1\nbias 0\nscale_mean 40\nscale_std 5\n"
      "support_vectors 1\n1 0\n", "classes must be LOS and NLOS"),
+    # A second 'features' after the scaling would leave the new features without a scale.
+    ("skyvis-svm 1\nfeatures cn0_dbhz\nclasses LOS NLOS\ngamma 1\nbias 0\nscale_mean 40\nscale_std 5\n"
+     "features cn0_dbhz elevation_deg\nsupport_vectors 1\n1 0 0\n", "line 8: 'features' given twice"),
 ])
 def test_malformed_model_files_give_one_line_and_exit_2(tmp_path, text, message):
     if text is None:

@@ -286,3 +286,15 @@ def test_a_file_list_that_swallowed_the_source_says_so():
     proc = run_cli("--nav", "a.rnx", BUNDLED_LOG)
     _one_clean_error_line(proc)
     assert b"put the source first" in proc.stderr
+
+
+@pytest.mark.parametrize("tow", [-1.0, 604800.5, 1e300, float("nan")])
+def test_measurements_outside_the_week_are_refused(tow):
+    import numpy as np
+
+    from skyvis.engine import MEASUREMENT_DTYPE
+
+    eng = skyvis.Engine()
+    with pytest.raises(ValueError, match="time of week"):
+        eng.process_measurements(2300, tow, np.zeros(0, dtype=MEASUREMENT_DTYPE))
+    assert eng.stats()["epochs"] == 0

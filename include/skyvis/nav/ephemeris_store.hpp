@@ -2,8 +2,9 @@
 /// @brief Fixed table of broadcast ephemerides for every satellite of every system, with
 ///        issue-of-data bookkeeping, the latest ionosphere/UTC parameters and decoder counters.
 ///
-/// One row per satellite (capacities in config.hpp), each holding the current set and its
-/// predecessor. Nothing allocates; the whole store is a plain member array.
+/// One row per satellite (capacities in config.hpp), each holding kEphSetsPerSat sets: the
+/// current one (the default, 1) and as many predecessors. Nothing allocates; the whole store is
+/// a plain member array.
 #pragma once
 
 #include <cstddef>
@@ -42,7 +43,7 @@ struct NavStats {
 enum class StoreResult : std::uint8_t {
   Stored,     ///< new issue of data or newer toe: now the current set
   Duplicate,  ///< same issue of data and toe as the current set (health refreshed)
-  Older,      ///< toe older than the current set's: ignored
+  Older,      ///< toe older than the current set's (by less than a day: one further ahead is mis-dated and replaced): ignored
   Rejected,   ///< satellite number outside the table, or an invalid set
 };
 

@@ -3,7 +3,8 @@
 ///        GPS, QZSS, Galileo, BeiDou and GLONASS records, header ionosphere, GPS/GST-UTC and
 ///        leap seconds. Sets are filled in exactly the conventions of the SFRBX decoders.
 ///
-/// Line-oriented and allocation-free: feed the file one line at a time; the lines of a record
+/// Line-oriented, with fixed buffers (the number conversion is the C library's strtod, which
+/// some embedded libcs allocate in; it runs at load time, never per epoch): feed the file one line at a time; the lines of a record
 /// (at most 8 × 80 columns) are kept in a fixed buffer and converted once complete. Records of
 /// SBAS and NavIC are counted and skipped; damaged records are counted and skipped, never
 /// trusted in part. RINEX 2 and 4 files are refused (UnsupportedVersion).

@@ -58,7 +58,7 @@ class SkymaskStage {
   /// InvalidArgument for bad accumulator parameters (nothing changed).
   [[nodiscard]] Status configure(const SkymaskConfig& config);
   const SkymaskConfig& config() const { return config_; }
-  /// Scratch of Method::Svm (~60 KB), owned by the caller so an image that estimates by spline
+  /// Scratch of Method::Svm (~190 KiB, svm_estimator.hpp), owned by the caller so an image that estimates by spline
   /// does not carry it; without one the SVM method reports InvalidArgument per epoch.
   void set_svm_estimator(SvmEstimator* estimator) { svm_ = estimator; }
   void set_source(SkyPointSource* source) { source_ = source; }

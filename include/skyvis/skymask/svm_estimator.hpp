@@ -55,7 +55,8 @@ struct SvmSkymaskInfo {
   bool converged = false;
 };
 
-/// Scratch (the SMO trainer and model, ~50 KB); construct once, reuse.
+/// Scratch (the SMO trainer with its kernel-row cache and the model: ~190 KiB at the default
+/// capacities); construct once, reuse.
 class SvmEstimator {
  public:
   /// Estimates the skymask of n normalised points (normalise_points) into out[kSkymaskBins].
