@@ -275,6 +275,8 @@ class Engine:
         from skyvis.errors import SourceError
 
         week, tow = centre if centre is not None else (0, 0.0)
+        if os.path.isdir(path):
+            raise SourceError(f"{path} is a directory, not a RINEX navigation file")
         try:
             counts = self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
         except ValueError as exc:

@@ -150,8 +150,8 @@ class Accumulator:
     def __init__(self, **params: Any) -> None:
         p = _params(ACCUMULATOR_DEFAULTS, params, "accumulator")
         for key in ("window_s", "min_separation_deg", "motion_reset_m", "boundary_bin_deg"):
-            if not (np.isfinite(p[key]) and p[key] >= 0):
-                raise ValueError(f"accumulator {key} must be finite and >= 0, not {p[key]!r}")
+            if not (np.isfinite(p[key]) and 0 <= p[key] < 1e30):  # the core holds them as floats
+                raise ValueError(f"accumulator {key} must be finite, >= 0 and below 1e30, not {p[key]!r}")
         if 0 < p["boundary_bin_deg"] < 360.0 / _core.BOUNDARY_BINS:
             raise ValueError(f"accumulator boundary_bin_deg must be 0 or >= {360.0 / _core.BOUNDARY_BINS:g}, "
                              f"not {p['boundary_bin_deg']!r}")

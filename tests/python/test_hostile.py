@@ -298,3 +298,13 @@ def test_measurements_outside_the_week_are_refused(tow):
     with pytest.raises(ValueError, match="time of week"):
         eng.process_measurements(2300, tow, np.zeros(0, dtype=MEASUREMENT_DTYPE))
     assert eng.stats()["epochs"] == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--nav", "/tmp"], "is a directory, not a RINEX navigation file"),
+    (["--skymask-window", "1e308"], "window_s must be finite, >= 0 and below 1e30"),
+])
+def test_unusable_values_are_named_in_the_error(args, message):
+    proc = run_cli(BUNDLED_LOG, *args)
+    _one_clean_error_line(proc)
+    assert message in proc.stderr.decode()
