@@ -71,8 +71,9 @@ class Engine : private ubx::FrameHandler {
   const nav::EphemerisStore& ephemerides() const { return ephemerides_; }
   /// Writable store, to load ephemerides from elsewhere (a RINEX navigation file).
   nav::EphemerisStore& ephemerides() { return ephemerides_; }
-  /// Changes the positioning settings between epochs.
-  void set_position_config(const solve::PositionConfig& config) { position_.configure(config); }
+  /// Changes the positioning settings between epochs; InvalidArgument (nothing changed) for
+  /// solver settings solve_position() would refuse (solve::config_valid).
+  [[nodiscard]] Status set_position_config(const solve::PositionConfig& config) { return position_.configure(config); }
   const solve::PositionConfig& position_config() const { return position_.config(); }
   /// Changes the classification settings between epochs.
   /// A NaN skymask label margin follows the new classifier.

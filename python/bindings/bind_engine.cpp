@@ -306,6 +306,7 @@ void bind_engine(py::module_& m) {
              p.solver.max_exclusions = max_exclusions;
              p.ionosphere = ionosphere;
              p.troposphere = troposphere;
+             if (!solve::config_valid(p.solver)) throw py::value_error("invalid positioning settings");
              return std::make_unique<Engine>(c);
            }),
            py::arg("enabled") = true, py::arg("mode") = 1, py::arg("weighting") = 1,

@@ -129,6 +129,20 @@ const KeplerEphemeris* EphemerisStore::row(std::uint8_t gnss_id, std::uint8_t sv
   }
 }
 
+Status EphemerisStore::set_limits(const EphemerisLimits& limits) {
+  const EphemerisLimits widest;
+  const auto ok = [](double v, double max) { return v >= 0.0 && v <= max; };  // false for NaN
+  if (!ok(limits.gps_min_half_fit_s, widest.gps_min_half_fit_s) ||
+      !ok(limits.qzss_min_half_fit_s, widest.qzss_min_half_fit_s) ||
+      !ok(limits.galileo_max_age_s, widest.galileo_max_age_s) ||
+      !ok(limits.beidou_max_age_s, widest.beidou_max_age_s) ||
+      !ok(limits.glonass_max_age_s, widest.glonass_max_age_s)) {
+    return Status::InvalidArgument;
+  }
+  limits_ = limits;
+  return Status::Ok;
+}
+
 StoreResult EphemerisStore::update(const KeplerEphemeris& eph) {
   KeplerEphemeris* r = row(eph.gnss_id, eph.sv_id);
   if (r == nullptr || !eph.valid) return StoreResult::Rejected;

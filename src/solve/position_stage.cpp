@@ -160,9 +160,12 @@ double ephemeris_variance_m2(const nav::KeplerEphemeris& eph) {
   return sigma * sigma;
 }
 
-void PositionStage::configure(const PositionConfig& config) {
-  config_ = config;
-  config_.solver.mode = config.mode == SolverMode::Ls ? Mode::Ls : Mode::Wls;
+Status PositionStage::configure(const PositionConfig& config) {
+  PositionConfig c = config;
+  c.solver.mode = config.mode == SolverMode::Ls ? Mode::Ls : Mode::Wls;
+  if (!solve::config_valid(c.solver)) return Status::InvalidArgument;
+  config_ = c;
+  return Status::Ok;
 }
 
 std::size_t PositionStage::prepare_candidates(const nav::EphemerisStore& eph, const EpochResult& epoch) {

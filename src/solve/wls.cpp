@@ -143,19 +143,6 @@ Status gauss_newton(Span<const SolverMeasurement> meas, const SolverConfig& cfg,
   return Status::SingularGeometry;  // not converged: an ill-conditioned problem
 }
 
-bool config_valid(const SolverConfig& cfg) {
-  const bool mode_ok = cfg.mode == Mode::Ls || cfg.mode == Mode::Wls;
-  const bool weighting_ok =
-      cfg.weighting == Weighting::Elevation || cfg.weighting == Weighting::Cn0Elevation;
-  double thr = 0;
-  const bool alpha_ok = !cfg.raim || chi2_threshold(cfg.raim_alpha, 1, thr) == Status::Ok;
-  return mode_ok && weighting_ok && alpha_ok && std::isfinite(cfg.elevation_mask_deg) &&
-         cfg.max_exclusions >= 0 && cfg.max_iterations >= 1 && cfg.convergence_m > 0.0 &&
-         cfg.elev_a_m >= 0.0 && cfg.elev_b_m >= 0.0 && cfg.elev_a_m + cfg.elev_b_m > 0.0 &&
-         cfg.cn0_sigma0_m > 0.0 && cfg.cn0_a > 0.0 && cfg.cn0_A > 0.0 &&
-         cfg.cn0_F_dbhz < cfg.cn0_T_dbhz && cfg.ls_sigma_m > 0.0;
-}
-
 bool measurement_valid(const SolverMeasurement& m) {
   return std::isfinite(m.sat_pos_m[0]) && std::isfinite(m.sat_pos_m[1]) &&
          std::isfinite(m.sat_pos_m[2]) && std::isfinite(m.pseudorange_corrected_m) &&
@@ -204,6 +191,19 @@ bool compute_dops(Span<const SolverMeasurement> meas, const Linearization& lin,
 }
 
 }  // namespace
+
+bool config_valid(const SolverConfig& cfg) {
+  const bool mode_ok = cfg.mode == Mode::Ls || cfg.mode == Mode::Wls;
+  const bool weighting_ok =
+      cfg.weighting == Weighting::Elevation || cfg.weighting == Weighting::Cn0Elevation;
+  double thr = 0;
+  const bool alpha_ok = !cfg.raim || chi2_threshold(cfg.raim_alpha, 1, thr) == Status::Ok;
+  return mode_ok && weighting_ok && alpha_ok && std::isfinite(cfg.elevation_mask_deg) &&
+         cfg.max_exclusions >= 0 && cfg.max_iterations >= 1 && cfg.convergence_m > 0.0 &&
+         cfg.elev_a_m >= 0.0 && cfg.elev_b_m >= 0.0 && cfg.elev_a_m + cfg.elev_b_m > 0.0 &&
+         cfg.cn0_sigma0_m > 0.0 && cfg.cn0_a > 0.0 && cfg.cn0_A > 0.0 &&
+         cfg.cn0_F_dbhz < cfg.cn0_T_dbhz && cfg.ls_sigma_m > 0.0;
+}
 
 // RTKLIB rtkpos.c varerr (code term): σ² = a² + (b / sin el)².
 double variance_elevation(double elevation_deg, double a_m, double b_m) {

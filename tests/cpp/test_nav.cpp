@@ -581,6 +581,26 @@ TEST_CASE("store_keeps_issue_of_data_and_selects_by_time") {
   CHECK(store->select(0, 5, 2414, 100800.0 + 7300.0, out) == skyvis::Status::EphemerisStale);
   REQUIRE(out != nullptr);
   CHECK(out->iode == 42);
+  // Limits narrow, never widen (the satellite-state code keeps the default bounds).
+  skyvis::nav::EphemerisLimits narrow;
+  narrow.gps_min_half_fit_s = 3600.0;
+  skyvis::nav::EphemerisLimits wide;
+  wide.gps_min_half_fit_s = 14400.0;
+  skyvis::nav::EphemerisLimits nan_limit;
+  nan_limit.glonass_max_age_s = std::nan("");
+  CHECK(store->set_limits(wide) == skyvis::Status::InvalidArgument);
+  CHECK(store->set_limits(nan_limit) == skyvis::Status::InvalidArgument);
+  CHECK(store->select(0, 5, 2414, 100800.0 + 5000.0, out) == skyvis::Status::Ok);
+  REQUIRE(store->set_limits(narrow) == skyvis::Status::Ok);
+  CHECK(store->select(0, 5, 2414, 100800.0 + 5000.0, out) == skyvis::Status::Ok);  // its 4 h fit: 2 h
+  narrow.gps_min_half_fit_s = 0.0;
+  e.fit_interval_h = 0.0;  // no fit interval broadcast: the minimum alone
+  e.iode = e.iodc = 44;
+  e.toe_s = e.toc_s = 108000.0;
+  REQUIRE(store->update(e) == skyvis::nav::StoreResult::Stored);
+  REQUIRE(store->set_limits(narrow) == skyvis::Status::Ok);
+  CHECK(store->select(0, 5, 2414, 108000.0 + 60.0, out) == skyvis::Status::EphemerisStale);
+  REQUIRE(store->set_limits(skyvis::nav::EphemerisLimits{}) == skyvis::Status::Ok);
 
   // BeiDou: the request is GPS time, the set is in BDT (14 s and 1356 weeks behind).
   KeplerEphemeris c = e;

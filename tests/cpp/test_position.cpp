@@ -317,3 +317,17 @@ TEST_CASE("forward model and the positioning stage are inverses: model-exact ran
     CHECK(sol.clock_bias_m[0] == doctest::Approx(skyvis::nav::kSpeedOfLight_m_s * kClock_s).epsilon(1e-6));
   }
 }
+
+TEST_CASE("positioning settings the solver would refuse every epoch are refused up front") {
+  auto engine = std::make_unique<skyvis::Engine>();
+  skyvis::solve::PositionConfig pc = engine->position_config();
+  pc.solver.raim_alpha = 0.05;  // not a tabulated false-alarm probability
+  CHECK(engine->set_position_config(pc) == skyvis::Status::InvalidArgument);
+  CHECK(engine->position_config().solver.raim_alpha == 1e-3);  // unchanged
+  pc.solver.raim_alpha = 1e-2;
+  pc.solver.max_iterations = 0;
+  CHECK(engine->set_position_config(pc) == skyvis::Status::InvalidArgument);
+  pc.solver.max_iterations = 10;
+  CHECK(engine->set_position_config(pc) == skyvis::Status::Ok);
+  CHECK(engine->position_config().solver.raim_alpha == 1e-2);
+}

@@ -55,6 +55,8 @@ enum class StoreResult : std::uint8_t {
 ///   BeiDou:  6 h (RTKLIB MAXDTOE_CMP; sets are refreshed hourly, so a healthy stream never
 ///            gets near it — set 3600 for the strict "one upload period" rule).
 ///   GLONASS: 30 min (tb is refreshed every 30 min and the ICD integration is accurate ±15 min).
+/// The limits can be narrowed, not widened: the satellite-state code keeps these bounds too,
+/// so a wider limit would pass selection and then fail there (set_limits refuses it).
 struct EphemerisLimits {
   double gps_min_half_fit_s = 7200.0;
   double qzss_min_half_fit_s = 3600.0;
@@ -66,7 +68,6 @@ struct EphemerisLimits {
 class EphemerisStore {
  public:
   EphemerisStore() = default;
-  explicit EphemerisStore(const EphemerisLimits& limits) : limits_(limits) {}
 
   /// Forgets every ephemeris and parameter set; counters are kept.
   void clear();
@@ -117,7 +118,9 @@ class EphemerisStore {
   const UtcParams& utc_galileo() const { return utc_gal_; }
 
   const EphemerisLimits& limits() const { return limits_; }
-  void set_limits(const EphemerisLimits& limits) { limits_ = limits; }
+  /// InvalidArgument (nothing changed) for a limit that is negative, not finite, or wider than
+  /// the defaults (see EphemerisLimits).
+  [[nodiscard]] Status set_limits(const EphemerisLimits& limits);
 
   NavStats& stats() { return stats_; }
   const NavStats& stats() const { return stats_; }

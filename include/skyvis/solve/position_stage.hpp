@@ -75,8 +75,10 @@ constexpr double kGlonassEphemerisSigma_m = 5.0;
 /// Per-epoch scratch and the previous fix; construct once (no heap).
 class PositionStage {
  public:
-  explicit PositionStage(const PositionConfig& config = PositionConfig{}) { configure(config); }
-  void configure(const PositionConfig& config);
+  /// An invalid config keeps the defaults (bindings and tools validate first).
+  explicit PositionStage(const PositionConfig& config = PositionConfig{}) { (void)configure(config); }
+  /// InvalidArgument (nothing changed) for a config solve_position() would refuse every epoch.
+  [[nodiscard]] Status configure(const PositionConfig& config);
   const PositionConfig& config() const { return config_; }
 
   /// Fills epoch.solution, the az/el/residual/weight/used columns of epoch.meas and the

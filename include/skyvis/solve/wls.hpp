@@ -142,6 +142,10 @@ double variance_cn0_elevation(double elevation_deg, double cn0_dbhz, const Solve
 /// @return Ok; InvalidArgument for another alpha or dof < 1.
 [[nodiscard]] Status chi2_threshold(double alpha, int dof, double& threshold);
 
+/// Whether solve_position() accepts the config: a known mode and weighting, a tabulated RAIM
+/// alpha, positive noise-model constants, a finite mask, at least one iteration.
+[[nodiscard]] bool config_valid(const SolverConfig& cfg);
+
 /// Solves one epoch. `initial_ecef_m` may be the Earth centre: the mask and the elevation
 /// weights are then applied only after a first convergence without them.
 /// @return Ok (also when RAIM could not clear the epoch: see raim_passed);
