@@ -282,6 +282,12 @@ def test_options_that_would_do_nothing_are_errors(args):
     _one_clean_error_line(run_cli(BUNDLED_LOG, *args))
 
 
+def test_no_prescan_on_a_stream_is_an_error():
+    proc = run_cli("-", "--no-prescan", stdin=BUNDLED_LOG.read_bytes())
+    _one_clean_error_line(proc)
+    assert b"--no-prescan applies to a UBX file" in proc.stderr
+
+
 def test_a_file_list_that_swallowed_the_source_says_so():
     proc = run_cli("--nav", "a.rnx", BUNDLED_LOG)
     _one_clean_error_line(proc)

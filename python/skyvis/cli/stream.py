@@ -20,7 +20,7 @@ from skyvis.cli.progress import Progress
 from skyvis.engine import CLASSIFIERS, MODES, SKYMASK_METHODS, WEIGHTINGS, Engine, systems_mask
 from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
-from skyvis.replay import replay
+from skyvis.replay import is_rinex_obs, replay
 from skyvis.serial_source import DEFAULT_BAUDRATE, DEFAULT_RECONNECT_S, open_serial
 
 PROG = "skyvis-stream"
@@ -288,6 +288,8 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
         raise SkyvisError("--tle-max needs --tle")
     if args.baudrate is not None and not serial_mode:
         raise SkyvisError(f"--baudrate applies to a serial port, not {args.source}")
+    if args.no_prescan and (serial_mode or args.source == "-" or is_rinex_obs(args.source)):
+        raise SkyvisError("--no-prescan applies to a UBX file (streams and RINEX files have no first pass)")
 
 
 class _Output:
