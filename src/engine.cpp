@@ -194,11 +194,12 @@ void Engine::on_frame(const ubx::Frame& frame) {
       // completes it (on_nav_time), then overwrites the message.
       if (n >= 8 && n == 8 + 12 * ubx::u1(p + 5)) on_nav_time(ubx::u4(p));
       s = ubx::decode_nav_sat(p, n, navsat_);
+      if (s == Status::BadLength) break;  // refused before anything was written: the old one stands
       if (s == Status::CapacityExceeded) stats_.dropped_navsat_svs += navsat_.dropped;
-      // The message is overwritten whatever it holds: the pending epoch keeps it only if it is
-      // its own (not an earlier epoch's that came late, not a damaged one).
-      have_navsat_ = s == Status::Ok || s == Status::CapacityExceeded;
-      if (pending_) result_.sky_view = have_navsat_ && matches_pending(navsat_.iTOW) ? &navsat_ : nullptr;
+      // The message has been overwritten: the pending epoch keeps it only if it is its own (not
+      // an earlier epoch's that came late).
+      have_navsat_ = true;
+      if (pending_) result_.sky_view = matches_pending(navsat_.iTOW) ? &navsat_ : nullptr;
       break;
     case k(ubx::kClassNav, ubx::kIdNavEoe):
       if (n != 4) {

@@ -159,9 +159,9 @@ constexpr std::size_t kMaxSkymaskPoints = SKYVIS_MAX_SKYMASK_POINTS;
 /// (paper 000: ol(az), az = 1°, 2°, …, 360°). Not a capacity: part of the output format.
 constexpr std::size_t kSkymaskBins = 360;
 /// Per-satellite lookup tables of an epoch (satellite table, classifier, WLS-NE counts) are
-/// indexed by u-blox gnssId × svId: gnssId 0–7, svId 0–63. Not a capacity of the input:
-/// satellites outside (SBAS PRN 120–158, an unknown slot 255) stay in the measurements and are
-/// counted in dropped_sky_satellites instead of being listed.
+/// indexed by u-blox gnssId × svId: gnssId 0–7, svId 0–63, every navigation system's numbers.
+/// Not a capacity of the input: SBAS (PRN 120–158, no navigation use here) and an unknown
+/// GLONASS slot (255) stay in the measurements and outputs but get no satellite-table row.
 constexpr std::size_t kSatTableGnssIds = 8;
 constexpr std::size_t kSatTableSvIds = 64;
 

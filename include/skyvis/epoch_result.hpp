@@ -107,9 +107,7 @@ struct EpochResult {
   ReceiverClock receiver_clock;
   Solution solution;          ///< skyvis' own fix (positioning stage)
   FixedVector<SatelliteRow, kMaxSkySatellites> sats;
-  /// Satellites not in the table this epoch: over kMaxSkySatellites, or outside its gnssId ×
-  /// svId lookup (kSatTableGnssIds × kSatTableSvIds: SBAS, svId 255).
-  std::uint16_t dropped_sky_satellites = 0;
+  std::uint16_t dropped_sky_satellites = 0;  ///< satellites over kMaxSkySatellites this epoch
   skymask::SkymaskOutput skymask;  ///< stage 5 (skymask/skymask_stage.hpp)
   /// NAV-SAT of this epoch (the engine's own message, valid during on_epoch: copy it to keep
   /// it), or nullptr. A pointer, not a copy, saves the image 2 KB.

@@ -30,7 +30,7 @@ class ByteSource:
         # Pipes and terminals: return what has arrived instead of waiting for n bytes. Gzip: one
         # inflated block at a time, so a cut stream loses only its last block.
         gz = isinstance(stream, gzip.GzipFile)
-        self._read = stream.read1 if size is None or gz else stream.read
+        self._read = getattr(stream, "read1", stream.read) if size is None or gz else stream.read
 
     def read(self, n: int) -> bytes:
         if self.cut is not None:
@@ -88,12 +88,36 @@ def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
     return _detect_gzip(f, path, st.st_size if stat.S_ISREG(st.st_mode) else None, owned=True)
 
 
+class _Prefixed(io.RawIOBase):
+    """Bytes already read from a stream, then the rest of it: a pipe cannot seek back."""
+
+    def __init__(self, head: bytes, rest: BinaryIO) -> None:
+        self._head, self._rest = head, rest
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buf) -> int:
+        if self._head:
+            n = min(len(buf), len(self._head))
+            buf[:n], self._head = self._head[:n], self._head[n:]
+            return n
+        data = getattr(self._rest, "read1", self._rest.read)(len(buf))
+        buf[: len(data)] = data
+        return len(data)
+
+
 def _detect_gzip(f: BinaryIO, name: str, size: Optional[int], owned: bool) -> ByteSource:
-    """Gzip by content (its magic bytes), peeked so that pipes and FIFOs work too."""
-    if not isinstance(f, io.BufferedReader):
-        f = io.BufferedReader(f)  # type: ignore[arg-type]
+    """Gzip by content (its magic bytes). Files are peeked; a pipe or FIFO may deliver one byte
+    at a time, so its first two are read and put back in front of the rest."""
     try:
-        head = f.peek(2)[:2]
+        if size is not None and isinstance(f, io.BufferedReader):
+            head = f.peek(2)[:2]
+        else:
+            head = b""
+            while len(head) < 2 and (more := getattr(f, "read1", f.read)(2 - len(head))):
+                head += more
+            f = io.BufferedReader(_Prefixed(head, f))
     except OSError as exc:
         raise SourceError(f"cannot read {name}: {exc.strerror or exc}") from None
     if head == _GZIP_MAGIC:

@@ -175,7 +175,7 @@ void BdsD1D2Decoder::try_complete_d1(std::uint8_t sv_id, SatD1& s, EphemerisStor
   e.data_source = 1;
   e.valid = true;
   ++store.stats()[NavSystem::BeiDou].ephemerides_decoded;
-  (void)store.update(e);
+  (void)store.update(e, EphemerisStore::Origin::Broadcast);
 }
 
 /// D2 subframe 1 pages 1, 3-10: §5.3.3, Figure 5-11 and Table 5-19.
@@ -231,7 +231,7 @@ void BdsD1D2Decoder::try_complete_d2(std::uint8_t sv_id, SatD2& s, EphemerisStor
   e.data_source = 2;
   e.valid = true;
   ++store.stats()[NavSystem::BeiDou].ephemerides_decoded;
-  (void)store.update(e);
+  (void)store.update(e, EphemerisStore::Origin::Broadcast);
 }
 
 }  // namespace skyvis::nav

@@ -11,9 +11,7 @@ namespace skyvis::nav {
 
 namespace {
 
-/// Only newer sets replace the stored one, except when the stored one is more than a day ahead
-/// of the new: no broadcast set is, so it was mis-dated (a wrong week, a damaged but CRC-valid
-/// frame, a record of another day) and would otherwise lock the satellite out.
+/// A stored set this far ahead of a set just broadcast was mis-dated (EphemerisStore::Origin).
 constexpr double kMisdatedAhead_s = 86400.0;
 
 constexpr std::uint8_t kGnssGps = 0, kGnssGalileo = 2, kGnssBeidou = 3, kGnssQzss = 5, kGnssGlonass = 6;
@@ -143,7 +141,7 @@ Status EphemerisStore::set_limits(const EphemerisLimits& limits) {
   return Status::Ok;
 }
 
-StoreResult EphemerisStore::update(const KeplerEphemeris& eph) {
+StoreResult EphemerisStore::update(const KeplerEphemeris& eph, Origin origin) {
   KeplerEphemeris* r = row(eph.gnss_id, eph.sv_id);
   if (r == nullptr || !eph.valid) return StoreResult::Rejected;
   KeplerEphemeris& cur = r[0];
@@ -155,7 +153,7 @@ StoreResult EphemerisStore::update(const KeplerEphemeris& eph) {
       cur.data_source = static_cast<std::uint8_t>(cur.data_source | eph.data_source);
       return StoreResult::Duplicate;
     }
-    if (dt < 0.0 && dt > -kMisdatedAhead_s) return StoreResult::Older;
+    if (dt < 0.0 && !(origin == Origin::Broadcast && dt < -kMisdatedAhead_s)) return StoreResult::Older;
   }
   push_front(r, eph);
   NavSystem sys;
@@ -163,7 +161,7 @@ StoreResult EphemerisStore::update(const KeplerEphemeris& eph) {
   return StoreResult::Stored;
 }
 
-StoreResult EphemerisStore::update(const GlonassEphemeris& eph) {
+StoreResult EphemerisStore::update(const GlonassEphemeris& eph, Origin origin) {
   if (eph.sv_id == 0 || eph.sv_id > kMaxGlonassSats || !eph.valid) return StoreResult::Rejected;
   GlonassEphemeris* r = &glo_[(eph.sv_id - 1u) * kEphSetsPerSat];
   GlonassEphemeris& cur = r[0];
@@ -175,7 +173,7 @@ StoreResult EphemerisStore::update(const GlonassEphemeris& eph) {
       cur.ln = eph.ln;
       return StoreResult::Duplicate;
     }
-    if (dt < 0.0 && dt > -kMisdatedAhead_s) return StoreResult::Older;
+    if (dt < 0.0 && !(origin == Origin::Broadcast && dt < -kMisdatedAhead_s)) return StoreResult::Older;
   }
   push_front(r, eph);
   ++stats_[NavSystem::Glonass].ephemerides_stored;

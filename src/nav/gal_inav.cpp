@@ -183,7 +183,7 @@ void GalInavDecoder::try_complete(std::uint8_t sv_id, SatWords& s, EphemerisStor
   e.data_source = s.source;
   e.valid = true;
   ++cnt.ephemerides_decoded;
-  (void)store.update(e);
+  (void)store.update(e, EphemerisStore::Origin::Broadcast);
 }
 
 }  // namespace skyvis::nav

@@ -179,7 +179,7 @@ void GloStringDecoder::try_complete(std::uint8_t slot, std::int8_t freq_num, con
   e.tof_s = tof_s - week * 604800.0;  // may be < 0 or >= 604800 across a week boundary
   e.valid = true;
   ++store.stats()[NavSystem::Glonass].ephemerides_decoded;
-  (void)store.update(e);
+  (void)store.update(e, EphemerisStore::Origin::Broadcast);
 }
 
 }  // namespace skyvis::nav

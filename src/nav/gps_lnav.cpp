@@ -190,7 +190,7 @@ void GpsLnavDecoder::try_complete(std::uint8_t gnss_id, std::uint8_t sv_id, SatF
 
   NavSystemCounters& cnt = store.stats()[qzss ? NavSystem::Qzss : NavSystem::Gps];
   ++cnt.ephemerides_decoded;
-  (void)store.update(e);
+  (void)store.update(e, EphemerisStore::Origin::Broadcast);
 }
 
 /// IS-GPS-200 §20.3.3.5.1.6 (UTC) and §20.3.3.5.1.7 (ionosphere), Table 20-IX / 20-X, Figure

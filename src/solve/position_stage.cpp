@@ -450,10 +450,6 @@ void PositionStage::write_measurements(EpochResult& epoch, const double* rx_ecef
     m.used = solver_out_.used[k] ? 1 : 0;
   }
   bool listed[kNumGnssIds][kMaxSvId] = {};
-  // Satellites the lookup tables cannot index (SBAS PRN 120–158, svId 255) are counted as
-  // dropped rows, once each (the first few remembered; beyond them every signal counts).
-  std::uint16_t outside[8];
-  std::size_t n_outside = 0;
   for (std::size_t i = 0; i < epoch.meas.size(); ++i) {
     Measurement& m = epoch.meas[i];
     const bool in_table = m.gnss_id < kNumGnssIds && m.sv_id < kMaxSvId;
@@ -466,17 +462,8 @@ void PositionStage::write_measurements(EpochResult& epoch, const double* rx_ecef
         m.elevation_deg = static_cast<float>(el);
       }
     }
-    if (!in_table) {
-      const std::uint16_t key = static_cast<std::uint16_t>(m.gnss_id << 8 | m.sv_id);
-      bool seen = false;
-      for (std::size_t j = 0; j < n_outside; ++j) seen = seen || outside[j] == key;
-      if (!seen) {
-        ++epoch.dropped_sky_satellites;
-        if (n_outside < 8) outside[n_outside++] = key;
-      }
-      continue;
-    }
-    if (listed[m.gnss_id][m.sv_id]) continue;
+    // Outside the lookup tables (SBAS, svId 255): in the measurements, not in the table.
+    if (!in_table || listed[m.gnss_id][m.sv_id]) continue;
     listed[m.gnss_id][m.sv_id] = true;
     SatelliteRow row;
     row.gnss_id = m.gnss_id;

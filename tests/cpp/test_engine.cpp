@@ -180,13 +180,20 @@ TEST_CASE("an_epoch_never_carries_another_epochs_nav_sat") {
       itow.push_back(e.sky_view != nullptr ? static_cast<long>(e.sky_view->iTOW) : -1);
     }
   } sink;
+  // A NAV-SAT whose length disagrees with its numSvs is refused before anything is written:
+  // the epoch keeps its own.
+  Bytes bad = navsat(102000);
+  bad[2 + 2 + 2 + 5] = 3;  // numSvs 3 in an 8-byte payload
+  bad = skyvis::test::make_frame(0x01, 0x35, Bytes(bad.begin() + 6, bad.end() - 2));
   Bytes d;
-  for (const Bytes& f : {rawx(100.0), navsat(100000), navsat(99000), rawx(101.0), navsat(101000)})
+  for (const Bytes& f : {rawx(100.0), navsat(100000), navsat(99000), rawx(101.0), navsat(101000), bad,
+                         rawx(102.0)})
     d.insert(d.end(), f.begin(), f.end());
   auto engine = std::make_unique<skyvis::Engine>();
   engine->feed(d.data(), d.size(), sink);
   engine->flush(sink);
-  REQUIRE(sink.itow.size() == 2);
+  REQUIRE(sink.itow.size() == 3);
   CHECK(sink.itow[0] == -1);
   CHECK(sink.itow[1] == 101000);
+  CHECK(sink.itow[2] == -1);  // its own NAV-SAT never came
 }

@@ -557,13 +557,14 @@ TEST_CASE("store_keeps_issue_of_data_and_selects_by_time") {
   older.toc_s = 86400.0;
   CHECK(store->update(older) == skyvis::nav::StoreResult::Older);
   // A set dated a week ahead (a wrong week) does not lock the satellite out: the next real
-  // broadcast, a week "older", replaces it.
+  // broadcast, a week "older", replaces it. From a file, order decides nothing: newer stays.
   KeplerEphemeris misdated = e;
   misdated.iode = 43;
   misdated.iodc = 43;
   misdated.week = 2415;
   REQUIRE(store->update(misdated) == skyvis::nav::StoreResult::Stored);
-  CHECK(store->update(e) == skyvis::nav::StoreResult::Stored);
+  CHECK(store->update(e) == skyvis::nav::StoreResult::Older);
+  CHECK(store->update(e, skyvis::nav::EphemerisStore::Origin::Broadcast) == skyvis::nav::StoreResult::Stored);
   KeplerEphemeris next = e;
   next.iode = 42;
   next.iodc = 42;

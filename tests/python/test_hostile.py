@@ -265,21 +265,28 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     assert proc.returncode == 0 and proc.stdout == expected  # a FIFO is not prescanned
 
 
-@pytest.mark.parametrize("args", [
-    ["--classifier", "svm", "--cn0-threshold", "20"],
-    ["--classifier", "none", "--cn0-threshold-signal", "GPS:L1C/A=30"],
-    ["--cn0-threshold-signal", "GPS:L2CL=500"],
-    ["--cn0-threshold-signal", "GPS:L1C/A=nan"],
-    ["--skymask", "off", "--skymask-window", "900"],
-    ["--skymask", "off", "--skymask-label-margin", "3"],
-    ["--reference", "ref.csv"],
-    ["--truth", "t.jsonl"],
-    ["--tle-max", "5"],
-    ["--baudrate", "9600"],
-    ["--timeout", "0"],
-], ids=lambda a: " ".join(a))
-def test_options_that_would_do_nothing_are_errors(args):
-    _one_clean_error_line(run_cli(BUNDLED_LOG, *args))
+@pytest.mark.parametrize("args, message", [
+    (["--classifier", "svm", "--cn0-threshold", "20"], "--cn0-threshold applies to --classifier cn0"),
+    (["--classifier", "none", "--cn0-threshold-signal", "GPS:L1C/A=30"], "applies to --classifier cn0"),
+    (["--cn0-threshold-signal", "GPS:L2CL=500"], "must be in [0, 100] dB-Hz"),
+    (["--cn0-threshold-signal", "GPS:L1C/A=nan"], "must be in [0, 100] dB-Hz"),
+    (["--skymask", "off", "--skymask-window", "900"], "--skymask-window needs a skymask estimator"),
+    (["--skymask", "off", "--skymask-label-margin", "3"], "--skymask-label-margin needs a skymask estimator"),
+    (["--reference", "@REF@"], "--reference is drawn in the error plot"),
+    (["--truth", "@TRUTH@"], "--truth is used by --plot"),
+    (["--tle-max", "5"], "--tle-max needs --tle"),
+    (["--baudrate", "9600"], "--baudrate applies to a serial port"),
+    (["--timeout", "0"], "must be in (0, 3600] seconds"),
+], ids=lambda a: " ".join(a) if isinstance(a, list) else "")
+def test_options_that_would_do_nothing_are_errors(tmp_path, args, message):
+    ref = tmp_path / "ref.csv"
+    ref.write_text("2300,100,35.0,139.0,40.0\n")
+    truth = tmp_path / "t.truth.jsonl"
+    truth.write_text('{"skymask": [' + ",".join(["10"] * 360) + "]}\n")
+    args = [str(ref) if a == "@REF@" else str(truth) if a == "@TRUTH@" else a for a in args]
+    proc = run_cli(BUNDLED_LOG, *args)
+    _one_clean_error_line(proc)
+    assert message in proc.stderr.decode()
 
 
 def test_no_prescan_on_a_stream_is_an_error():
@@ -314,3 +321,33 @@ def test_unusable_values_are_named_in_the_error(args, message):
     proc = run_cli(BUNDLED_LOG, *args)
     _one_clean_error_line(proc)
     assert message in proc.stderr.decode()
+
+
+def test_an_unbuffered_file_object_replays_like_the_path():
+    with open(BUNDLED_LOG, "rb", buffering=0) as raw:
+        assert len(list(skyvis.replay(raw))) == 75
+
+
+def test_gzip_on_a_pipe_that_delivers_one_byte_first():
+    import gzip
+    import time
+
+    packed = gzip.compress(BUNDLED_LOG.read_bytes())
+    proc = subprocess.Popen([sys.executable, "-m", "skyvis.cli.stream", "-", "-q"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdin.write(packed[:1])
+    proc.stdin.flush()
+    time.sleep(0.5)  # the tool's first read returns the one byte
+    out, err = proc.communicate(packed[1:], timeout=120)
+    assert proc.returncode == 0, err
+    assert len(out.splitlines()) == 75
+
+
+def test_output_that_is_the_file_on_stdin_is_refused(tmp_path):
+    path = tmp_path / "log.ubx"
+    path.write_bytes(BUNDLED_LOG.read_bytes())
+    with open(path, "rb") as stdin:
+        proc = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", "-", "-o", str(path)],
+                              stdin=stdin, capture_output=True, timeout=120)
+    _one_clean_error_line(proc)
+    assert path.read_bytes() == BUNDLED_LOG.read_bytes()

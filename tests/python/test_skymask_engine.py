@@ -141,7 +141,8 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
     assert rec["sky_visibility"] == pytest.approx(sm.sky_visibility(rec["skymask"]), abs=2e-4)
     assert rec["skymask_uncertain"] >= 0
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
-                ["--truth", tmp_path / "missing.jsonl"], ["--skymask-label-margin", "-2"],
+                ["--truth", tmp_path / "missing.jsonl", "--plot", tmp_path / "plots"],
+                ["--skymask-label-margin", "-2"],
                 ["--skymask-label-margin", "nan"], ["--skymask-param", "p=-1"],
                 ["--skymask-param", "envelope_passes=-1"], ["--skymask-param", "dense_p=2"],
                 ["--skymask", "svm", "--skymask-param", "C=0"],

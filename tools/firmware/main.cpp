@@ -39,8 +39,7 @@ bool configure_engine() {
   g_engine.set_classify_config(classify);
   skyvis::solve::PositionConfig position = g_engine.position_config();
   position.mode = skyvis::SolverMode::WlsNe;
-  g_engine.set_position_config(position);
-  return true;
+  return g_engine.set_position_config(position) == skyvis::Status::Ok;
 }
 
 }  // namespace

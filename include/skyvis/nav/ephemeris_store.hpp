@@ -43,7 +43,7 @@ struct NavStats {
 enum class StoreResult : std::uint8_t {
   Stored,     ///< new issue of data or newer toe: now the current set
   Duplicate,  ///< same issue of data and toe as the current set (health refreshed)
-  Older,      ///< toe older than the current set's (by less than a day: one further ahead is mis-dated and replaced): ignored
+  Older,      ///< toe older than the current set's: ignored (a broadcast set replaces one a day ahead)
   Rejected,   ///< satellite number outside the table, or an invalid set
 };
 
@@ -79,13 +79,19 @@ class EphemerisStore {
   /// set, the one nearest the start, where copy_sets_from would give the last.
   void copy_missing_sets_from(const EphemerisStore& other);
 
+  /// Where an offered set comes from. A set just broadcast is current: a stored one more than a
+  /// day ahead of it was mis-dated (a wrong week, a damaged but CRC-valid frame) and would lock
+  /// the satellite out, so it gives way. A file's sets are offered in file order, so there only
+  /// newer sets replace (several files then leave the newest, whatever their order).
+  enum class Origin : std::uint8_t { File, Broadcast };
+
   /// Offers a decoded Keplerian set (gnss_id 0, 2, 3 or 5). It replaces the current set only
   /// when its issue of data (GPS IODE/IODC, Galileo IODnav, BDS AODE/AODC) or its toe differs
-  /// and its toe is not older; the replaced set is kept as the predecessor.
-  [[nodiscard]] StoreResult update(const KeplerEphemeris& eph);
+  /// and its toe is not older (see Origin); the replaced set is kept as the predecessor.
+  [[nodiscard]] StoreResult update(const KeplerEphemeris& eph, Origin origin = Origin::File);
   /// Offers a decoded GLONASS set (sv_id = slot); replaced when tb (iode) or toe differ and toe
-  /// is not older.
-  [[nodiscard]] StoreResult update(const GlonassEphemeris& eph);
+  /// is not older (see Origin).
+  [[nodiscard]] StoreResult update(const GlonassEphemeris& eph, Origin origin = Origin::File);
 
   /// Current set of a satellite, or nullptr.
   const KeplerEphemeris* latest(std::uint8_t gnss_id, std::uint8_t sv_id) const;

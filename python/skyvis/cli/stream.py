@@ -8,6 +8,7 @@ arguments (missing path, directory, no UBX frames, unreadable file); 130 interru
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import re
 import signal
@@ -61,8 +62,14 @@ def _systems(value: str) -> str:
 class _Parser(argparse.ArgumentParser):
     """Argument errors as the one line every other error gets (no usage block)."""
 
+    argv: list[str] = []  # what parse_args was given, for the hint below
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        self.argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_args(args, namespace)
+
     def error(self, message: str) -> None:
-        if "required: source" in message and any(a in sys.argv for a in ("--nav", "--tle")):
+        if "required: source" in message and any(a in self.argv for a in ("--nav", "--tle")):
             message += " (--nav and --tle take every file after them: put the source first, or end the list with --)"
         sys.stderr.write(f"{PROG}: error: {message} (see --help)\n")
         sys.exit(EXIT_INPUT)
@@ -258,6 +265,13 @@ def _check_output(args: argparse.Namespace) -> None:
         raise SkyvisError(f"cannot write {args.output}: Permission denied")
     if not os.path.exists(args.output):
         return
+    if args.source == "-" and sys.stdin is not None:  # `skyvis-stream - -o log.ubx < log.ubx`
+        try:
+            same = os.path.samestat(os.fstat(sys.stdin.fileno()), os.stat(args.output))
+        except (OSError, ValueError, io.UnsupportedOperation):
+            same = False
+        if same:
+            raise SkyvisError(f"-o {args.output} is the file on standard input: refusing to overwrite it")
     for path in _input_paths(args):
         try:
             same = os.path.samefile(args.output, path)
