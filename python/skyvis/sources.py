@@ -91,11 +91,17 @@ def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
 class _Prefixed(io.RawIOBase):
     """Bytes already read from a stream, then the rest of it: a pipe cannot seek back."""
 
-    def __init__(self, head: bytes, rest: BinaryIO) -> None:
-        self._head, self._rest = head, rest
+    def __init__(self, head: bytes, rest: BinaryIO, owned: bool) -> None:
+        super().__init__()
+        self._head, self._rest, self._owned = head, rest, owned
 
     def readable(self) -> bool:
         return True
+
+    def close(self) -> None:
+        if self._owned and not self.closed:
+            self._rest.close()  # a FIFO opened by path (stdin stays open)
+        super().close()
 
     def readinto(self, buf) -> int:
         if self._head:
@@ -117,7 +123,7 @@ def _detect_gzip(f: BinaryIO, name: str, size: Optional[int], owned: bool) -> By
             head = b""
             while len(head) < 2 and (more := getattr(f, "read1", f.read)(2 - len(head))):
                 head += more
-            f = io.BufferedReader(_Prefixed(head, f))
+            f = io.BufferedReader(_Prefixed(head, f, owned))
     except OSError as exc:
         raise SourceError(f"cannot read {name}: {exc.strerror or exc}") from None
     if head == _GZIP_MAGIC:
