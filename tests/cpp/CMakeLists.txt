@@ -30,6 +30,7 @@ skyvis_add_test(test_rinex_nav test_main.cpp test_rinex_nav.cpp)
 skyvis_add_test(test_svm test_main.cpp test_svm.cpp)
 skyvis_add_test(test_classify test_main.cpp test_classify.cpp)
 skyvis_add_test(test_accumulator test_main.cpp test_accumulator.cpp)
+skyvis_add_test(test_skymask test_main.cpp test_skymask.cpp)
 # Replaces the global allocation functions: its own executable.
 skyvis_add_test(test_no_alloc test_main.cpp test_no_alloc.cpp)
 

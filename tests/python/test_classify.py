@@ -62,8 +62,9 @@ def test_svm_beats_the_cn0_rule_on_held_out_smartloc_epochs():
         test = np.isin(s.epoch, held)
         train = impute(X[~test], np.nanmean(X[~test], axis=0))
         clf = SVC(C=1.0).fit(train, s.y[~test])
-        assert not np.any(np.isin(s.epoch[~test], held))  # never the test block's epochs
+        assert np.all(predicted[test] == -1)  # the blocks are disjoint: no row predicted twice
         predicted[test] = clf.predict(impute(X[test], clf.scale_mean_))
+    assert np.all(predicted != -1)  # and together they cover every row
     svm = Confusion.of(s.y, predicted).accuracy
     rule = Confusion.of(s.y, s.predicted).accuracy
     assert svm > rule

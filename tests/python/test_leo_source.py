@@ -5,6 +5,7 @@ SGP4) against the simulator's truth (from the true site), their visibility, and 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
@@ -16,14 +17,18 @@ from skyvis.leo_source import LeoSkySource
 from skyvis.replay import replay
 from skyvis.sim import scenario as scenario_mod
 from skyvis.sim import simulator
-from skyvis.sim.leo import load_tles, los_above_skymask
+from skyvis.sim import City
+from skyvis.sim.leo import load_tles
 
 from conftest import ROOT, SHARED
+from marcher import building_paths, march, nearest_base
 
 CELESTRAK = SHARED / "tle" / "celestrak_2024-07-16"
 HK_NAV = [SHARED / "rinex" / "hk_tst_2019_urban_drive" / n for n in ("hksc1180.19n", "hksc1180.19b")]
 TLES = [CELESTRAK / "oneweb.txt", CELESTRAK / "iridium-next.txt"]
-pytestmark = pytest.mark.skipif(not (CELESTRAK.is_dir() and HK_NAV[0].exists()), reason="../shared/data absent")
+BUILDINGS = SHARED / "buildings" / "shibuya_plateau" / "phase2_geometry_buildings.gpkg"
+pytestmark = pytest.mark.skipif(not (CELESTRAK.is_dir() and HK_NAV[0].exists() and BUILDINGS.exists()),
+                                reason="../shared/data absent")
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +55,22 @@ def test_truth_has_the_shifted_leo_sky(leo_sim):
     assert len(rows) > 20
     az, el = np.array([r["az"] for r in rows]), np.array([r["el"] for r in rows])
     los = np.array([r["state"] == "LOS" for r in rows])
-    assert np.array_equal(los, los_above_skymask(truth[0]["skymask"], az, el)) and 0 < los.sum() < len(los)
+    assert 0 < los.sum() < len(los)
+    # Independent of City.skymask: march each satellite's own ray through the buildings. The
+    # truth decides by the boundary of the 1° sector holding the azimuth, so it is held to the
+    # marcher only where the satellite clears (or sinks below) both the marched roof and the
+    # sector's boundaries at either end by 0.5° (the marcher's step).
+    city = City.from_geopackage(BUILDINGS)
+    x, y = city.to_enu(truth[0]["lat"], truth[0]["lon"])
+    x0, y0, x1, y1 = city.extent_enu()
+    r_max = max(np.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
+    roof = march(building_paths(city), x, y, nearest_base(city, x, y) + 1.5, az, 1.001, r_max)
+    mask = np.asarray(truth[0]["skymask"])
+    ends = np.column_stack([mask[(np.floor(az).astype(int) - 1) % 360], mask[(np.ceil(az).astype(int) - 1) % 360]])
+    above = el > np.maximum(roof, ends.max(1)) + 0.5
+    below = el < np.minimum(roof, ends.min(1)) - 0.5
+    assert np.all(los[above]) and not np.any(los[below])
+    assert above.sum() > 0 and below.sum() > 0 and (above | below).mean() > 0.8
 
 
 def test_engine_leo_directions_and_visibility_match_the_truth(leo_sim):
@@ -68,17 +88,27 @@ def test_engine_leo_directions_and_visibility_match_the_truth(leo_sim):
     engine.set_sky_point_source(recording)
     epochs = list(replay(ubx, engine=engine, nav=HK_NAV))
     assert len(seen) == len(epochs) == len(truth)
+    mask = np.asarray(truth[0]["skymask"])
+    checked = flips = 0
     for (t, (az, el, los)), e, tr in zip(seen, epochs, truth):
         ref = {(round(r["az"], 1), round(r["el"], 1)) for r in tr["leo"]}
         ref_az = np.array([r["az"] for r in tr["leo"]])
         ref_el = np.array([r["el"] for r in tr["leo"]])
+        ref_los = np.array([r["state"] == "LOS" for r in tr["leo"]])
         assert len(az) == len(ref), t
         # The engine's fix is metres off the true site: at ≥ 500 km that is < 0.01° of direction.
         for a, el_, v in zip(az, el, los):
-            d = np.hypot((ref_az - a + 180) % 360 - 180, ref_el - el_).min()
-            assert d < 0.02, (a, el_)
+            d = np.hypot((ref_az - a + 180) % 360 - 180, ref_el - el_)
+            k = int(np.argmin(d))
+            assert d[k] < 0.02, (a, el_)
+            if v != ref_los[k]:  # only a satellite within that 0.02° of its sector's boundary
+                near_edge = abs(a - round(a)) < 0.02 or abs(el_ - mask[(math.ceil(a) - 1) % 360]) < 0.02
+                assert near_edge, (a, el_, v)
+                flips += 1
+            checked += 1
         assert e.skymask_info["side_points"] == len(az)
         assert e.skymask_info["points"] == e.skymask_info["epoch_points"] + len(az)
+    assert checked > 1000 and flips <= 0.01 * checked
 
 
 def run_cli(*args):

@@ -16,7 +16,7 @@ import pytest
 import skyvis
 from skyvis.sim import scenario as scenario_mod
 from skyvis.sim import simulator
-from skyvis.sim.signal_model import Walls, reflection
+from skyvis.sim.signal_model import BLOCKED, LOS, NLOS, Walls, reflection
 
 from conftest import ROOT, SHARED
 
@@ -116,22 +116,41 @@ def test_simulated_ubx_is_valid_for_pyubx2_and_in_range(tmp_path):
 
 
 @needs_shared
-def test_truth_is_consistent_with_the_city(tmp_path):
+def test_truth_is_the_canyons_geometry(tmp_path):
+    # deep_canyon.toml: a straight 2 km street along 20°, walls 6 m either side of the receiver
+    # (1.5 m up), 40 m on the left and 35 m on the right. Independent of the city model: the wall
+    # at azimuth az is 6 m / |sin(az − 20°)| away, so its top is at atan((H − 1.5)·|sin|/6),
+    # and a reflection off the opposite wall adds the image path 2·6·cos(el)·|sin| at a horizontal
+    # distance of 6 / |sin| (the receiver mirrored in the wall plane).
     assert sim_cli(SCENARIOS / "deep_canyon.toml", "-o", tmp_path, "--no-plots").returncode == 0
-    sc = scenario_mod.load(SCENARIOS / "deep_canyon.toml")
-    from skyvis.sim.city_source import open_city
-
-    city = open_city(sc).city
     truth = list(simulator.iter_truth(tmp_path / "deep_canyon_deep.truth.jsonl"))
-    mask = np.array(city.skymask(sc.points[0].lat_deg, sc.points[0].lon_deg, 1.5))
-    assert np.allclose(truth[0]["skymask"], mask, atol=1e-3)
+    az = np.arange(1.0, 361.0)
+    s = np.sin(np.radians(az - 20.0))
+    height = np.where(s > 0, 35.0, 40.0) - 1.5  # right of the street direction: 35 m
+    expected = np.degrees(np.arctan(height * np.abs(s) / 6.0))
+    assert np.allclose(truth[0]["skymask"], expected, atol=1e-3)
+    states = {}
     for t in truth[::50]:
-        for s in t["sats"]:
-            b = mask[(math.ceil(s["az"]) - 1) % 360]
-            if s["state"] == "LOS":
-                assert s["el"] > b and s["extra_delay_m"] == 0
-            elif s["state"] == "NLOS":
-                assert s["el"] <= b and s["extra_delay_m"] > 0 and s["reflector_distance_m"] > 0
+        for sat in t["sats"]:
+            states[sat["state"]] = states.get(sat["state"], 0) + 1
+            side = math.sin(math.radians(sat["az"] - 20.0))
+            sn = abs(side)
+            top = math.degrees(math.atan(((35.0 if side > 0 else 40.0) - 1.5) * sn / 6.0))
+            if abs(sat["el"] - top) < 0.05:
+                continue  # on the wall's edge to the rounding of az/el
+            if sat["state"] == LOS:
+                assert sat["el"] > top and sat["extra_delay_m"] == 0
+            elif sat["state"] in (NLOS, BLOCKED):  # not tracked: either side, too weak
+                assert sat["el"] < top
+            if sat["state"] == NLOS:
+                # The simulator reuses a reflection while its satellite moves < 0.1° on the sky
+                # (signal_model.ReflectionCache): allow what 0.1° changes in each.
+                move = math.radians(0.1) / math.cos(math.radians(sat["el"]))
+                assert sat["extra_delay_m"] == pytest.approx(12.0 * math.cos(math.radians(sat["el"])) * sn,
+                                                             abs=12.0 * move + 2e-3)
+                assert sat["reflector_distance_m"] == pytest.approx(
+                    6.0 / sn, abs=6.0 * abs(math.cos(math.radians(sat["az"] - 20.0))) / sn**2 * move + 0.01)
+    assert states.get(LOS, 0) > 0 and states.get(NLOS, 0) > 0 and states.get(BLOCKED, 0) > 0, states
 
 
 def test_reflection_matches_the_explicit_image_point_path():
@@ -218,6 +237,27 @@ def test_nav_pvt_and_leo_truth(tmp_path):
     # a handful above the horizon at any time.
     assert all(s["state"] == "LOS" for t in truth for s in t["leo"])
     assert 1 <= len(truth[0]["leo"]) <= 20
+    # Which satellites are up and where, against skyfield (its own SGP4 and frames) at the
+    # truth's LEO time: TT = GPS + 51.184 s. The simulator takes UT1 = UTC (0.3 s of Earth
+    # rotation off skyfield's ΔUT1: < 0.01° here); the truth rounds az/el to 0.001°.
+    api = pytest.importorskip("skyfield.api")
+    from skyvis.sim import leo
+
+    ts = api.load.timescale()
+    sats = {int(t.line1[2:7]): api.EarthSatellite(t.line1, t.line2, t.name, ts) for t in leo.load_tles(tle)}
+    for t in truth[::3]:
+        when = ts.tt_jd(leo.GPS_EPOCH_JD, (t["leo_time_s"] + 51.184) / 86400.0)
+        site = api.wgs84.latlon(t["lat"], t["lon"], elevation_m=t["height"])
+        rows = {r["norad"]: r for r in t["leo"]}
+        assert set(rows) <= set(sats)
+        for norad, sat in sats.items():
+            alt, az, _ = (sat - site).at(when).altaz()
+            if norad in rows:
+                r = rows[norad]
+                assert abs(r["el"] - alt.degrees) < 0.02
+                assert abs((r["az"] - az.degrees + 180.0) % 360.0 - 180.0) < 0.05
+            else:
+                assert alt.degrees < 0.02  # below the horizon (to the tolerance)
 
 
 @needs_shared

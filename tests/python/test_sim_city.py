@@ -12,6 +12,7 @@ import pytest
 from matplotlib.path import Path as MplPath
 
 from conftest import SHARED
+from marcher import building_paths, march, nearest_base
 from skyvis.errors import SourceError
 from skyvis.sim import City, Prism, load_sites, sky_visibility
 from skyvis.sim.city import parse_gpkg_polygons
@@ -149,54 +150,9 @@ def test_sky_visibility_of_an_infinite_canyon():
 # --- brute-force ray marcher over Shibuya ----------------------------------------------------
 
 
-def _paths(city):
-    out = []
-    for p in city.prisms:
-        verts, codes = [], []
-        for ring in p.rings_enu_m:
-            verts += list(ring) + [ring[0]]
-            codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(ring) - 1) + [MplPath.CLOSEPOLY]
-        allv = np.vstack(p.rings_enu_m)
-        out.append((MplPath(np.array(verts), codes), allv.min(0), allv.max(0), p.top_m))
-    return out
-
-
-def _nearest_base(city, x, y):
-    best, base = math.inf, None
-    for p in city.prisms:
-        for ring in p.rings_enu_m:
-            d = np.roll(ring, -1, axis=0) - ring
-            rel = np.array([x, y]) - ring
-            t = np.clip((rel * d).sum(1) / (d * d).sum(1), 0.0, 1.0)
-            dist = np.hypot(*(rel - t[:, None] * d).T).min()
-            if dist < best:
-                best, base = dist, p.base_m
-    return base
-
-
-def _march(paths, x, y, z0, az_deg, ratio, r_max):
-    """Max elevation along rays at az_deg: geometric steps r·ratio from 5 cm to r_max."""
-    r = 0.05 * ratio ** np.arange(int(math.log(r_max / 0.05) / math.log(ratio)) + 2)
-    az = np.radians(np.atleast_1d(az_deg))
-    px = (x + np.outer(np.sin(az), r)).ravel()
-    py = (y + np.outer(np.cos(az), r)).ravel()
-    rr = np.tile(r, len(az))
-    order = np.argsort(px)
-    sx = px[order]
-    el = np.zeros(px.size)
-    for path, lo, hi, top in paths:
-        i0, i1 = np.searchsorted(sx, [lo[0], hi[0]])
-        cand = order[i0:i1]
-        cand = cand[(py[cand] >= lo[1]) & (py[cand] <= hi[1])]
-        if len(cand):
-            hit = cand[path.contains_points(np.column_stack([px[cand], py[cand]]))]
-            el[hit] = np.maximum(el[hit], np.degrees(np.arctan2(top - z0, rr[hit])))
-    return el.reshape(len(az), -1).max(axis=1)
-
-
 @needs_shibuya
 def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
-    paths = _paths(shibuya)
+    paths = building_paths(shibuya)
     x0, y0, x1, y1 = shibuya.extent_enu()
     rng = np.random.default_rng(20260517)
     points = []
@@ -206,9 +162,9 @@ def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
             points.append((x, y))
     refined = 0
     for x, y in points:
-        z0 = _nearest_base(shibuya, x, y) + 1.5
+        z0 = nearest_base(shibuya, x, y) + 1.5
         r_max = max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
-        coarse = _march(paths, x, y, z0, AZ_DEG, 1.004, r_max)  # step 0.4 % of the range
+        coarse = march(paths, x, y, z0, AZ_DEG, 1.004, r_max)  # step 0.4 % of the range
         mask = shibuya.skymask_enu(x, y, 1.5)
         # Marcher samples are real obstacle points: the exact boundary is never below them.
         assert np.all(mask >= coarse - 0.5)
@@ -217,7 +173,7 @@ def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
         bad = np.flatnonzero(np.abs(mask - coarse) >= 0.5)
         refined += len(bad)
         if len(bad):
-            fine = _march(paths, x, y, z0, AZ_DEG[bad], 1.00002, r_max)
+            fine = march(paths, x, y, z0, AZ_DEG[bad], 1.00002, r_max)
             assert np.abs(mask[bad] - fine).max() < 0.05, (x, y, AZ_DEG[bad])
     assert refined < 0.01 * 20 * 360  # grazing rays are rare, not a systematic disagreement
 
@@ -360,7 +316,29 @@ def test_geodetic_and_local_entry_points_agree(shibuya):
     lat, lon = shibuya.to_geodetic(12.3, -45.6)
     e, n = shibuya.to_enu(lat, lon)
     assert (e, n) == (pytest.approx(12.3, abs=1e-6), pytest.approx(-45.6, abs=1e-6))
-    assert np.array_equal(shibuya.skymask(lat, lon), shibuya.skymask_enu(e, n))
+    # The city frame is the local tangent plane at the model's reference: pymap3d's ENU of the
+    # same point.
+    pm = pytest.importorskip("pymap3d")
+    e_ref, n_ref, _ = pm.geodetic2enu(lat, lon, 0.0, shibuya.reference_lat_deg, shibuya.reference_lon_deg, 0.0)
+    assert (e, n) == (pytest.approx(e_ref, abs=1e-6), pytest.approx(n_ref, abs=1e-6))
+
+
+def test_geodetic_entry_puts_a_wall_at_its_bearing():
+    # One 20 m × 20 m block, 30 m high, 40–60 m east of a reference in Tokyo; the receiver given
+    # by latitude/longitude (pymap3d's inverse of ENU (0, 0)) sees its near face, 40 m east.
+    pm = pytest.importorskip("pymap3d")
+    sq = np.array([(40, -10), (60, -10), (60, 10), (40, 10)], dtype=float)
+    city = City([Prism((sq,), 0.0, 30.0, "block")], reference_lat_deg=35.66, reference_lon_deg=139.70)
+    lat, lon, _ = pm.enu2geodetic(0.0, 0.0, 0.0, 35.66, 139.70, 0.0)
+    mask = city.skymask(lat, lon, 1.5)
+    assert mask[89] == pytest.approx(math.degrees(math.atan(28.5 / 40.0)), abs=1e-6)  # due east
+    assert mask[269] == 0.0 and mask[359] == 0.0  # west and north: open
+    # 5 m north of the reference the face still stands 40 m east; its south-west corner, 15 m
+    # south of the receiver, is at bearing 180° − atan2(40, 15) = 110.6°, the block's last.
+    lat, lon, _ = pm.enu2geodetic(0.0, 5.0, 0.0, 35.66, 139.70, 0.0)
+    mask = city.skymask(lat, lon, 1.5)
+    assert mask[89] == pytest.approx(math.degrees(math.atan(28.5 / 40.0)), abs=1e-6)
+    assert mask[109] > 0.0 and mask[111] == 0.0  # azimuth 110° behind the block, 112° clear of it
 
 
 def test_ground_is_the_base_of_the_nearest_footprint():

@@ -151,14 +151,22 @@ def test_scaled_gaps_see_a_wall_no_los_satellite_crosses():
 
 @pytest.mark.parametrize("method", ["spline", "svm", "naive"])
 def test_azimuth_is_circular(method):
-    # The same points with azimuths shifted by 360° give the same mask; rotating them by 90°
-    # rotates the mask.
+    # A wall across north (340°–20°). Rotated by 180° (a whole number of the estimators' 10° and
+    # 15° windows, so every window holds the same satellites) the scene puts the wall across
+    # south, away from the ends of the array: the mask must be the same one rolled, so nothing
+    # breaks where azimuth wraps. (C++'s own wrap of azimuths beyond a turn: test_skymask.cpp;
+    # Python wraps them before they reach it.)
+    rng = np.random.default_rng(3)
+    az, el = rng.uniform(0, 360, 60), np.degrees(np.arcsin(rng.uniform(0, 1, 60)))
+    wall = (AZ >= 340) | (AZ <= 20)
+    los = el > np.interp(az, AZ, np.where(wall, 75.0, 20.0), period=360)
+    a = sm.estimate(az, el, los, method=method)
+    r = sm.estimate(az + 180.0, el, los, method=method)
+    np.testing.assert_allclose(np.roll(a, 180), r, atol=1e-3)  # measured ≤ 6e-5°
+    assert a[wall].mean() > a[~wall].mean() + 15.0  # the wall is seen across north
+    # Any other rotation moves the windows against the satellites, so only approximately.
     az, el, los = sampled_sky(120, 5)
     a = sm.estimate(az, el, los, method=method)
-    b = sm.estimate(az + 360.0, el, los, method=method)
-    c = sm.estimate(az - 720.0, el, los, method=method)
-    np.testing.assert_allclose(a, b, atol=1e-3)
-    np.testing.assert_allclose(a, c, atol=1e-3)
     r = sm.estimate(az + 90.0, el, los, method=method)
     assert np.mean(np.abs(np.roll(a, 90) - r)) < 1.0
 
@@ -284,7 +292,8 @@ def test_accumulator_capacity_drops_the_oldest_and_counts():
     for t in range(cap + 10):
         acc.add(t, [float(t % 360)], [10.0 + 60.0 * (t // 360)], [True])
     assert len(acc) == cap and acc.dropped_full == 10 and acc.thinned_full == 0
-    assert 0.0 not in acc.points()[0]  # the first point went first
+    # Point t has azimuth t (cap < 360): the ten oldest went, every later one stayed.
+    assert sorted(acc.points()[0].tolist()) == [float(t) for t in range(10, cap + 10)]
 
 
 def test_full_accumulator_keeps_the_bounds_of_every_bin():

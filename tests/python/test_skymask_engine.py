@@ -14,7 +14,7 @@ import pytest
 import skyvis.skymask as sm
 from skyvis.engine import Engine
 
-from conftest import BUNDLED_LOG
+from conftest import BUNDLED_LOG, ROOT, SHARED
 
 
 def epochs(**kw):
@@ -82,9 +82,15 @@ def test_label_margin_by_classifier_and_explicit():
 
 def test_svm_and_off_and_parameters():
     _, eps = epochs(skymask="svm", skymask_params=dict(sigma_deg=12.0))
-    last = eps[-1]
-    az, el, los = labelled_points(last)
-    np.testing.assert_allclose(last.skymask, sm.estimate(az, el, los, method="svm", sigma_deg=12.0), atol=0.05)
+    n = 0
+    for e in eps:
+        if e.skymask is None:
+            continue
+        assert e.skymask_info["method"] == "svm"
+        az, el, los = labelled_points(e)
+        np.testing.assert_allclose(e.skymask, sm.estimate(az, el, los, method="svm", sigma_deg=12.0), atol=0.05)
+        n += 1
+    assert n > 50
     _, eps = epochs(skymask="off")
     assert all(e.skymask is None and e.sky_visibility is None for e in eps)
     with pytest.raises(ValueError, match="unknown spline parameters"):
@@ -136,10 +142,17 @@ def run_cli(*args):
 def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path):
     r = run_cli(BUNDLED_LOG, "--skymask-window", "30", "-q")
     assert r.returncode == 0, r.stderr
-    rec = [json.loads(line) for line in r.stdout.splitlines()][-1]
+    records = [json.loads(line) for line in r.stdout.splitlines()]
+    rec = records[-1]
     assert len(rec["skymask"]) == 360 and 0 <= rec["sky_visibility"] <= 1 and rec["skymask_points"] > 0
     assert rec["sky_visibility"] == pytest.approx(sm.sky_visibility(rec["skymask"]), abs=2e-4)
-    assert rec["skymask_uncertain"] >= 0
+    # Left out of each epoch's skymask: the labelled satellites above the horizon whose C/N0 is
+    # within 5 dB of the rule's 35 dB-Hz, counted here from the record's satellite table.
+    for rec in records:
+        near = sum(1 for s in rec["sats"] if s["label"] in ("LOS", "NLOS") and s["el"] is not None
+                   and s["el"] >= 0 and abs(s["cn0"] - 35.0) < 5.0)
+        assert rec["skymask_uncertain"] == near, rec["tow"]
+    assert sum(rec["skymask_uncertain"] for rec in records) > 100
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
                 ["--truth", tmp_path / "missing.jsonl", "--plot", tmp_path / "plots"],
                 ["--skymask-label-margin", "-2"],
@@ -157,7 +170,21 @@ def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
     truth.write_text(json.dumps({"skymask": [20.0] * 360}) + "\n")
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "plots" / "skyplot.png").stat().st_size > 10000
+    r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plain", "-q", "-o", tmp_path / "plain.jsonl")
+    assert r.returncode == 0, r.stderr
+    from matplotlib.image import imread
+
+    with_truth, plain = (imread(tmp_path / d / "skyplot.png")[..., :3] for d in ("plots", "plain"))
+    assert with_truth.shape == plain.shape
+    # The estimate is drawn in red in both; the true skymask (20° all round) adds a grey band at
+    # the rim, so only where the two images differ are the pixels grey and darker.
+    red = lambda img: np.sum((img[..., 0] > 0.6) & (img[..., 1] < 0.45) & (img[..., 2] < 0.4))  # noqa: E731
+    assert red(with_truth) > 200 and red(plain) > 200
+    changed = np.any(np.abs(with_truth - plain) > 0.05, axis=-1)
+    assert changed.mean() > 0.02
+    assert with_truth[changed].mean() < plain[changed].mean() - 0.1
+    grey = np.ptp(with_truth[changed], axis=-1) < 0.1
+    assert grey.mean() > 0.5
 
 
 def test_cli_summary_reports_the_sky_visibility():
@@ -183,3 +210,31 @@ def test_skymask_capacity_overflow_is_counted_and_reported():
     assert max(e.skymask_info["points"] for e in eps) == _core.MAX_SKYMASK_POINTS
     st = eng.stats()
     assert st["dropped_skymask_points"] + st["thinned_skymask_points"] > 0
+
+
+@pytest.mark.skipif(not (SHARED / "ubx" / "f9p_sfrbx_only_3h.ubx").exists(), reason="../shared/data absent")
+def test_engine_skymask_in_a_simulated_canyon_is_as_close_to_the_truth_as_the_papers(tmp_path):
+    """End to end against ground truth: the deep canyon (40 m and 35 m walls 6 m either side, so
+    its true skymask is atan(h·|sin(az − 20°)|/6), test_sim.py) simulated, replayed through the
+    engine with its own classifiers. Bounds from the papers, not from this code: paper 001 Table 4
+    has 8.8–13.0° mean |Δel| for GNSS single epochs, paper 000 puts sky visibility within 5 pp at
+    most points with correct labels and up to 25 pp off with the C/N0 rule (Table 7)."""
+    from skyvis.replay import replay
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim import simulator
+
+    (result,) = simulator.run(scenario_mod.load(ROOT / "scenarios" / "deep_canyon.toml"), tmp_path)
+    truth = json.loads(open(result["truth"], encoding="utf-8").readline())
+    mask = np.asarray(truth["skymask"])
+    true_vis = sm.sky_visibility(mask)
+    for classifier, max_del, max_vis in (("svm", 13.0, 0.05), ("cn0", None, 0.25)):
+        for window in (0.0, 300.0):
+            eps = [e for e in replay(result["ubx"], classifier=classifier, skymask_window_s=window)
+                   if e.skymask is not None]
+            assert len(eps) == 300
+            d_el = np.mean([np.mean(np.abs(e.skymask - mask)) for e in eps])
+            d_vis = np.mean([abs(e.sky_visibility - true_vis) for e in eps])
+            # measured: SVM 8.8° / 0.3 pp, C/N0 16–18° / 10–13 pp
+            if max_del is not None:
+                assert d_el < max_del, (classifier, window, d_el)
+            assert d_vis < max_vis, (classifier, window, d_vis)

@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// @brief The skymask's point normalisation in C++ (Python wraps azimuths itself, so its tests
+///        never reach this code): circular azimuth, clamped and refused elevations, and an
+///        estimate that does not depend on how many turns an azimuth was given with.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <initializer_list>
+#include <limits>
+
+#include "skyvis/skymask/skymask.hpp"
+#include "skyvis/skymask/spline_estimator.hpp"
+
+using skyvis::Status;
+using skyvis::kSkymaskBins;
+using skyvis::skymask::normalise_points;
+using skyvis::skymask::SkyPoint;
+using skyvis::skymask::SplineEstimator;
+using skyvis::skymask::SplineParams;
+
+TEST_CASE("normalise_points_wraps_azimuth_and_checks_elevation") {
+  const SkyPoint in[] = {{370.0f, 10.0f, true}, {-10.0f, 20.0f, false}, {-720.0f, 30.0f, true},
+                         {360.0f, 40.0f, false}, {725.5f, -5.0f, true}, {0.0f, 90.0f, false}};
+  SkyPoint out[6];
+  REQUIRE(normalise_points(in, 6, out, 6) == Status::Ok);
+  const float az[] = {10.0f, 350.0f, 0.0f, 0.0f, 5.5f, 0.0f};
+  const float el[] = {10.0f, 20.0f, 30.0f, 40.0f, 0.0f, 90.0f};  // below the horizon: 0°
+  for (int i = 0; i < 6; ++i) {
+    CHECK(out[i].azimuth_deg == doctest::Approx(az[i]).epsilon(1e-6));
+    CHECK(out[i].azimuth_deg >= 0.0f);
+    CHECK(out[i].azimuth_deg < 360.0f);
+    CHECK(out[i].elevation_deg == el[i]);
+    CHECK(out[i].los == in[i].los);
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  for (const SkyPoint bad : {SkyPoint{nan, 10.0f, true}, SkyPoint{inf, 10.0f, true}, SkyPoint{10.0f, nan, true},
+                             SkyPoint{10.0f, 90.5f, true}, SkyPoint{10.0f, -91.0f, false}}) {
+    SkyPoint o;
+    CHECK(normalise_points(&bad, 1, &o, 1) == Status::InvalidArgument);
+  }
+  CHECK(normalise_points(in, 6, out, 5) == Status::CapacityExceeded);
+}
+
+TEST_CASE("an_estimate_does_not_depend_on_the_turns_an_azimuth_was_given_with") {
+  // A wall across north (350°–10° at 70°, 25° elsewhere) sampled by 48 satellites; the same
+  // satellites given with azimuths one turn up and two turns down.
+  SkyPoint base[48], up[48], down[48];
+  for (int i = 0; i < 48; ++i) {
+    const float az = 7.5f * static_cast<float>(i) + 1.0f;
+    const float el = 5.0f + std::fmod(37.0f * static_cast<float>(i), 80.0f);
+    const bool wall = az >= 350.0f || az <= 10.0f;
+    base[i] = {az, el, el > (wall ? 70.0f : 25.0f)};
+    up[i] = {az + 360.0f, el, base[i].los};
+    down[i] = {az - 720.0f, el, base[i].los};
+  }
+  SkyPoint a[48], b[48], c[48];
+  REQUIRE(normalise_points(base, 48, a, 48) == Status::Ok);
+  REQUIRE(normalise_points(up, 48, b, 48) == Status::Ok);
+  REQUIRE(normalise_points(down, 48, c, 48) == Status::Ok);
+  SplineEstimator est;
+  float ma[kSkymaskBins], mb[kSkymaskBins], mc[kSkymaskBins];
+  REQUIRE(est.estimate(a, 48, SplineParams{}, ma) == Status::Ok);
+  REQUIRE(est.estimate(b, 48, SplineParams{}, mb) == Status::Ok);
+  REQUIRE(est.estimate(c, 48, SplineParams{}, mc) == Status::Ok);
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) {
+    CHECK(mb[i] == doctest::Approx(ma[i]).epsilon(1e-4));
+    CHECK(mc[i] == doctest::Approx(ma[i]).epsilon(1e-4));
+  }
+  // The wall is seen where it is: higher across north than across south.
+  CHECK(ma[359] > ma[179] + 20.0f);
+}
