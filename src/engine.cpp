@@ -351,7 +351,7 @@ void Engine::process_epoch() {
     }
     result_.solution.mode = SolverMode::WlsNe;
   }
-  classify_.label_satellites(result_, pc.solver.elevation_mask_deg);
+  classify_.label_satellites(result_);
   skymask_.process(result_);
 }
 

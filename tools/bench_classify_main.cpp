@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       fill_epoch(*epoch, n_sat, 1000.0 + r, rng);  // outside the timed region
       const auto t0 = Clock::now();
       stage->classify(*epoch);
-      stage->label_satellites(*epoch, 10.0);
+      stage->label_satellites(*epoch);
       const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
       if (r > 0 && us < best_us) best_us = us;
       if (r == repeat - 1)

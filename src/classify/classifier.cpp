@@ -102,14 +102,14 @@ void ClassifyStage::classify(EpochResult& epoch) {
   }
 }
 
-void ClassifyStage::label_satellites(EpochResult& epoch, double elevation_mask_deg) const {
+void ClassifyStage::label_satellites(EpochResult& epoch) const {
   for (SatelliteRow& s : epoch.sats) {
     if (s.tracked && s.meas_index >= 0) {
       const Measurement& m = epoch.meas[static_cast<std::size_t>(s.meas_index)];
       s.label = m.label;
       s.nlos_score = m.nlos_score;
     } else if (!s.tracked && s.has_ephemeris && config_.method != Method::None &&
-               std::isfinite(s.elevation_deg) && s.elevation_deg >= elevation_mask_deg) {
+               std::isfinite(s.elevation_deg) && s.elevation_deg >= kUntrackedNlosMinElevationDeg) {
       s.label = static_cast<std::int8_t>(Label::Nlos);  // paper 000 Table 1: not tracked = blocked
       s.nlos_score = kUnset;
     } else {

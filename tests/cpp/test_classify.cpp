@@ -241,7 +241,7 @@ TEST_CASE("cn0_rule_with_per_signal_thresholds_and_non_tracked") {
   a.gnss_id = 0, a.sv_id = 3, a.tracked = 1, a.meas_index = 0;
   SatelliteRow b;
   b.gnss_id = 2, b.sv_id = 7, b.tracked = 1, b.meas_index = 2;
-  SatelliteRow up;  // known from ephemeris, not tracked, above the mask
+  SatelliteRow up;  // known from ephemeris, not tracked, above kUntrackedNlosMinElevationDeg
   up.gnss_id = 3, up.sv_id = 20, up.tracked = 0, up.has_ephemeris = 1, up.elevation_deg = 40;
   SatelliteRow low = up;
   low.sv_id = 21, low.elevation_deg = 5;
@@ -252,7 +252,7 @@ TEST_CASE("cn0_rule_with_per_signal_thresholds_and_non_tracked") {
   auto stage = std::make_unique<ClassifyStage>();
   stage->configure(cfg);
   stage->classify(*e);
-  stage->label_satellites(*e, 10.0);
+  stage->label_satellites(*e);
   CHECK(e->meas[0].label == 1);
   CHECK(e->meas[0].nlos_score == doctest::Approx(1.0));
   CHECK(e->meas[1].label == 1);
@@ -260,12 +260,12 @@ TEST_CASE("cn0_rule_with_per_signal_thresholds_and_non_tracked") {
   CHECK(e->meas[2].nlos_score == doctest::Approx(-2.0));
   CHECK(e->sats[0].label == 1);
   CHECK(e->sats[1].label == 0);
-  CHECK(e->sats[2].label == 1);   // paper 000 Table 1: not tracked above the mask = NLOS
-  CHECK(e->sats[3].label == -1);  // below the mask: no claim
+  CHECK(e->sats[2].label == 1);   // paper 000 Table 1: not tracked (from 10° up) = NLOS
+  CHECK(e->sats[3].label == -1);  // below 10°: no claim
   cfg.method = Method::None;
   stage->configure(cfg);
   stage->classify(*e);
-  stage->label_satellites(*e, 10.0);
+  stage->label_satellites(*e);
   for (const Measurement& m : e->meas) CHECK(m.label == -1);
   for (const SatelliteRow& s : e->sats) CHECK(s.label == -1);
 }

@@ -212,24 +212,36 @@ def test_skymask_capacity_overflow_is_counted_and_reported():
     assert st["dropped_skymask_points"] + st["thinned_skymask_points"] > 0
 
 
-@pytest.mark.skipif(not (SHARED / "ubx" / "f9p_sfrbx_only_3h.ubx").exists(), reason="../shared/data absent")
-def test_engine_skymask_in_a_simulated_canyon_is_as_close_to_the_truth_as_the_papers(tmp_path):
+needs_sfrbx = pytest.mark.skipif(not (SHARED / "ubx" / "f9p_sfrbx_only_3h.ubx").exists(),
+                                 reason="../shared/data absent")
+
+
+@pytest.fixture(scope="module")
+def canyon(tmp_path_factory):
+    """deep_canyon.toml simulated: 300 s in a 12 m street between 40 m and 35 m walls."""
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim import simulator
+
+    (result,) = simulator.run(scenario_mod.load(ROOT / "scenarios" / "deep_canyon.toml"),
+                              tmp_path_factory.mktemp("canyon"))
+    return result
+
+
+@needs_sfrbx
+def test_engine_skymask_in_a_simulated_canyon_is_as_close_to_the_truth_as_the_papers(canyon):
     """End to end against ground truth: the deep canyon (40 m and 35 m walls 6 m either side, so
     its true skymask is atan(h·|sin(az − 20°)|/6), test_sim.py) simulated, replayed through the
     engine with its own classifiers. Bounds from the papers, not from this code: paper 001 Table 4
     has 8.8–13.0° mean |Δel| for GNSS single epochs, paper 000 puts sky visibility within 5 pp at
     most points with correct labels and up to 25 pp off with the C/N0 rule (Table 7)."""
     from skyvis.replay import replay
-    from skyvis.sim import scenario as scenario_mod
-    from skyvis.sim import simulator
 
-    (result,) = simulator.run(scenario_mod.load(ROOT / "scenarios" / "deep_canyon.toml"), tmp_path)
-    truth = json.loads(open(result["truth"], encoding="utf-8").readline())
+    truth = json.loads(open(canyon["truth"], encoding="utf-8").readline())
     mask = np.asarray(truth["skymask"])
     true_vis = sm.sky_visibility(mask)
     for classifier, max_del, max_vis in (("svm", 13.0, 0.05), ("cn0", None, 0.25)):
         for window in (0.0, 300.0):
-            eps = [e for e in replay(result["ubx"], classifier=classifier, skymask_window_s=window)
+            eps = [e for e in replay(canyon["ubx"], classifier=classifier, skymask_window_s=window)
                    if e.skymask is not None]
             assert len(eps) == 300
             d_el = np.mean([np.mean(np.abs(e.skymask - mask)) for e in eps])
@@ -238,3 +250,23 @@ def test_engine_skymask_in_a_simulated_canyon_is_as_close_to_the_truth_as_the_pa
             if max_del is not None:
                 assert d_el < max_del, (classifier, window, d_el)
             assert d_vis < max_vis, (classifier, window, d_vis)
+
+
+@needs_sfrbx
+def test_the_solvers_elevation_mask_leaves_the_skymask_alone(canyon):
+    # Found in review: non-tracked satellites were labelled NLOS only above the solver's mask, so
+    # raising --elevation-mask dropped blocked low satellites and opened the estimated sky.
+    from skyvis.replay import replay
+
+    base = list(replay(canyon["ubx"], classifier="svm"))
+    for mask in (0.0, 30.0):
+        eps = list(replay(canyon["ubx"], classifier="svm", elevation_mask_deg=mask))
+        n = 0
+        for a, b in zip(base, eps):
+            assert (a.skymask is None) == (b.skymask is None)
+            if a.skymask is None:
+                continue
+            assert a.skymask_info["points"] == b.skymask_info["points"]
+            np.testing.assert_allclose(a.skymask, b.skymask, atol=1e-3)
+            n += 1
+        assert n == len(base) == 300

@@ -34,6 +34,12 @@ struct Cn0Threshold {
   float threshold_dbhz = 35.0f;
 };
 
+/// A satellite with an ephemeris that is not tracked counts as NLOS (paper 000 Table 1: blocked)
+/// only from this elevation up: lower, a receiver often leaves a clear satellite untracked for its
+/// weak signal. Fixed, not the solver's elevation mask: the skymask must not change when the
+/// user changes which satellites the position uses.
+constexpr float kUntrackedNlosMinElevationDeg = 10.0f;
+
 struct ClassifyConfig {
   Method method = Method::Cn0;
   /// Threshold of every signal without its own entry [dB-Hz]: 35, paper 000 eq. 9 for a u-blox
@@ -60,8 +66,8 @@ class ClassifyStage {
   /// Call after the first fix; the features need its residuals and elevations.
   void classify(EpochResult& epoch);
   /// Copies the labels into the satellite table (after the final fix rebuilt it) and labels
-  /// non-tracked satellites at or above `elevation_mask_deg` NLOS.
-  void label_satellites(EpochResult& epoch, double elevation_mask_deg) const;
+  /// non-tracked satellites at or above kUntrackedNlosMinElevationDeg NLOS.
+  void label_satellites(EpochResult& epoch) const;
   /// Forgets the previous epoch (rate-consistency feature).
   void reset() { features_.reset(); }
 
