@@ -33,6 +33,9 @@ struct EngineStats {
   std::uint64_t dropped_skymask_points = 0;  ///< oldest skymask points dropped at kMaxSkymaskPoints
   /// Skymask points not kept at capacity because stored ones bound the skymask better.
   std::uint64_t thinned_skymask_points = 0;
+  /// Skymask windows cleared (SkymaskOutput::window_reset): the receiver moved, its clock was
+  /// reset, time went back.
+  std::uint64_t skymask_motion_resets = 0, skymask_clock_resets = 0, skymask_time_resets = 0;
   std::uint64_t epochs_with_fix = 0;       ///< epochs the positioning stage solved
 
   /// Frames counted for (class, id); 0 when never seen.

@@ -70,6 +70,7 @@ struct SatelliteRow {
   std::uint8_t tracked = 0;
   std::uint8_t used = 0;
   std::uint8_t has_ephemeris = 0;  ///< a usable ephemeris was found
+  std::uint8_t in_skymask = 0;     ///< its direction and label went into this epoch's skymask points
 };
 
 /// The receiver's own solution (NAV-PVT preferred, else NAV-SOL) for the epoch.

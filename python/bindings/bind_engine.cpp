@@ -27,7 +27,7 @@ void register_dtypes() {
                        residual_norm, pr_rate_consistency_m_s, nlos_score, gnss_id, sv_id, sig_id, freq_id, pr_valid, cp_valid, half_cyc, sub_half_cyc, label,
                        used, tracked);
   PYBIND11_NUMPY_DTYPE(SatelliteRow, azimuth_deg, elevation_deg, cn0_dbhz, residual_m, weight, nlos_score, meas_index,
-                       gnss_id, sv_id, label, tracked, used, has_ephemeris);
+                       gnss_id, sv_id, label, tracked, used, has_ephemeris, in_skymask);
   PYBIND11_NUMPY_DTYPE(nav::SatellitePrediction, pos_m, vel_m_s, range_m, range_rate_m_s, clock_bias_s,
                        clock_drift_s_s, azimuth_deg, elevation_deg, iono_m, iono_ref_freq_hz, tropo_m,
                        group_delay_primary_s, gnss_id,
@@ -93,6 +93,11 @@ py::dict stats_dict(const EngineStats& s) {
   d["dropped_solve_satellites"] = s.dropped_solve_satellites;
   d["dropped_skymask_points"] = s.dropped_skymask_points;
   d["thinned_skymask_points"] = s.thinned_skymask_points;
+  py::dict resets;
+  resets["motion"] = s.skymask_motion_resets;
+  resets["clock"] = s.skymask_clock_resets;
+  resets["time"] = s.skymask_time_resets;
+  d["skymask_window_resets"] = resets;
   d["epochs_with_fix"] = s.epochs_with_fix;
   py::list messages;
   for (const MessageCount& m : s.messages) {
@@ -209,9 +214,12 @@ py::dict epoch_dict(const EpochResult& e) {
   info["method"] = skymask::method_name(sk.method);
   info["status"] = status_name(sk.status);
   info["points"] = sk.points;
+  info["los_points"] = sk.los_points;
   info["epoch_points"] = sk.epoch_points;
   info["side_points"] = sk.side_points;
   info["uncertain_labels"] = sk.uncertain_labels;
+  info["sky_default"] = sk.sky_default;
+  info["window_reset"] = sk.window_reset;
   d["skymask_info"] = info;
   d["sky_view"] = e.sky_view != nullptr ? py::object(to_array(e.sky_view->svs.data(), e.sky_view->svs.size()))
                                         : py::object(py::none());

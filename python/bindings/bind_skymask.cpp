@@ -170,7 +170,8 @@ void bind_skymask(py::module_& m) {
       .def_property_readonly("size", &skymask::Accumulator::size)
       .def_property_readonly("dropped_full", &skymask::Accumulator::dropped_full)
       .def_property_readonly("thinned_full", &skymask::Accumulator::thinned_full)
-      .def_property_readonly("motion_resets", &skymask::Accumulator::motion_resets);
+      .def_property_readonly("motion_resets", &skymask::Accumulator::motion_resets)
+      .def_property_readonly("time_resets", &skymask::Accumulator::time_resets);
   m.attr("MAX_SKYMASK_POINTS") = kMaxSkymaskPoints;
   m.attr("BOUNDARY_BINS") = skymask::kBoundaryBins;
   m.attr("SKYMASK_BINS") = kSkymaskBins;

@@ -56,7 +56,11 @@ class EpochResult:
     False, ``solution["reason"]`` says why); ``receiver`` is the receiver's own NAV-PVT fix.
     ``skymask`` (360 boundary elevations [deg], element i at azimuth i+1°) and
     ``sky_visibility`` [0, 1] come from the skymask stage (None when it is off or has no
-    labelled satellite); ``skymask_info`` says how many points it used.
+    labelled satellite); ``skymask_info`` says what it rests on: ``points`` (``los_points`` of
+    them LOS; side-input ``side_points`` new this epoch), ``uncertain_labels`` left out by the
+    label margin, ``sky_default`` (spline: too few LOS satellites for a sky outline, so the
+    boundary leans on its 90° default), ``window_reset`` (the accumulation window started anew),
+    ``method`` and ``status``. ``sats["in_skymask"]`` marks the satellites taken.
     """
 
     sequence: int

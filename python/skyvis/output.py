@@ -83,6 +83,7 @@ def satellite_records(epoch: EpochResult) -> list[dict]:
                 "ephemeris": bool(s["has_ephemeris"]),
                 "label": _LABELS.get(int(s["label"])),
                 "score": _num(s["nlos_score"], 3),
+                "skymask": bool(s["in_skymask"]),
             }
         )
     return out
@@ -133,7 +134,11 @@ def epoch_record(epoch: EpochResult) -> dict:
         "sky_visibility": _num(epoch.sky_visibility, 4) if epoch.sky_visibility is not None else None,
         "skymask": [round(float(v), 1) for v in epoch.skymask] if epoch.skymask is not None else None,
         "skymask_points": int(epoch.skymask_info["points"]),
+        "skymask_los_points": int(epoch.skymask_info["los_points"]),
+        "skymask_side_points": int(epoch.skymask_info["side_points"]),
         "skymask_uncertain": int(epoch.skymask_info["uncertain_labels"]),
+        "skymask_sky_default": bool(epoch.skymask_info["sky_default"]),
+        "skymask_window_reset": bool(epoch.skymask_info["window_reset"]),
         "sats": satellite_records(epoch),
         "meas": measurement_records(epoch),
     })
@@ -152,9 +157,9 @@ class JsonLinesWriter:
 
 
 CSV_EPOCH_FIELDS = ["week", "tow", "time_utc", "fix", "reason", "lat", "lon", "height", "nsat_used", "pdop",
-                    "rx_lat", "rx_lon", "rx_height"]
+                    "rx_lat", "rx_lon", "rx_height", "sky_visibility"]
 CSV_SAT_FIELDS = ["gnss", "sv", "sig", "az", "el", "cn0", "res", "w", "used", "tracked", "ephemeris", "label",
-                  "score"]
+                  "score", "skymask"]
 CSV_MEAS_FIELDS = [
     "gnss", "sv", "sig", "freq_id", "pr", "cp", "doppler", "cn0", "lock_s", "pr_std", "cp_std",
     "do_std", "pr_valid", "cp_valid", "half_cyc", "az", "el", "res", "w", "res_norm", "rate_cons", "label",
@@ -180,7 +185,8 @@ class CsvWriter:
         sol = solution_fields(epoch)
         head = [epoch.week, f"{epoch.tow:.7f}", epoch.time_utc or "", int(sol["fix"]), sol["reason"] or "",
                 _blank(sol["lat"]), _blank(sol["lon"]), _blank(sol["height"]), sol["nsat_used"], _blank(sol["pdop"]),
-                rx.get("lat_deg", ""), rx.get("lon_deg", ""), rx.get("height_m", "")]
+                rx.get("lat_deg", ""), rx.get("lon_deg", ""), rx.get("height_m", ""),
+                "" if epoch.sky_visibility is None else _num(epoch.sky_visibility, 4)]
         records = satellite_records(epoch) if self.rows == "sats" else measurement_records(epoch)
         for s in records:
             self.writer.writerow(head + [_blank(s[k]) for k in self.fields])
@@ -316,6 +322,10 @@ def format_counters(stats: dict) -> str:
         f"skymask points {stats['dropped_skymask_points']} (and {stats['thinned_skymask_points']} thinned to the "
         "boundary's bounds)"
     )
+    resets = stats["skymask_window_resets"]
+    if any(resets.values()):
+        lines.append(f"skymask window started anew: receiver moved {resets['motion']}, clock reset "
+                     f"{resets['clock']}, time went back {resets['time']}")
     lines.append(f"epochs: {stats['epochs']}, with a skyvis fix: {stats['epochs_with_fix']}")
     for path, counts in stats.get("inputs", {}).items():
         lines.append(f"damaged in {path}: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counts.items()))

@@ -160,12 +160,15 @@ class Accumulator:
         self.params = p
         self._acc = _core.SkymaskAccumulator(p)
 
-    def add(self, t_s: float, az_deg: Any, el_deg: Any, los: Any) -> None:
-        """Adds one epoch's points at time ``t_s`` [s]; an earlier time than the last starts over."""
+    def add(self, t_s: float, az_deg: Any, el_deg: Any, los: Any) -> bool:
+        """Adds one epoch's points at time ``t_s`` [s]. A time earlier than the last starts the
+        window over (a new recording): then returns True and counts it in :attr:`time_resets`."""
         if not np.isfinite(t_s):
             raise ValueError(f"t_s must be finite, not {t_s!r}")
         az, el, lo = _points(az_deg, el_deg, los)
+        before = self._acc.time_resets
         self._acc.add(float(t_s), az, el, lo)
+        return bool(self._acc.time_resets != before)
 
     def update_position(self, xyz_m: Any) -> bool:
         """Motion detection from a receiver position [m, any Cartesian frame]; True when the
@@ -195,7 +198,13 @@ class Accumulator:
 
     @property
     def motion_resets(self) -> int:
+        """Windows cleared because the receiver moved (:meth:`update_position`)."""
         return int(self._acc.motion_resets)
+
+    @property
+    def time_resets(self) -> int:
+        """Windows cleared because :meth:`add` was given an earlier time than the last."""
+        return int(self._acc.time_resets)
 
     def estimate(self, method: str = "spline", info: bool = False, **params: Any):
         """:func:`estimate` on the stored points."""

@@ -163,6 +163,7 @@ void Accumulator::expire(double t_s) {
 bool Accumulator::begin_epoch(double t_s) {
   if (!std::isfinite(t_s)) return false;
   if (!have_time_ || t_s < newest_s_) {  // first epoch, or time went back: a new recording
+    if (have_time_ && n_ > 0) ++time_resets_;
     n_ = before_ = 0;
     base_s_ = t_s;
     bounds_dirty_ = true;

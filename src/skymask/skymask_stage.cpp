@@ -32,16 +32,24 @@ void SkymaskStage::process(EpochResult& epoch) {
   out.valid = false;
   out.method = config_.method;
   out.status = Status::Ok;
-  out.points = out.epoch_points = out.side_points = out.uncertain_labels = 0;
+  out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = 0;
+  out.sky_default = out.window_reset = false;
+  for (SatelliteRow& s : epoch.sats) s.in_skymask = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
-  if (epoch.clock_reset) acc_.clear();
+  const std::uint32_t resets = acc_.motion_resets() + acc_.time_resets() + clock_resets_;
+  if (epoch.clock_reset && acc_.size() > 0) {
+    acc_.clear();
+    ++clock_resets_;
+  }
   if (epoch.solution.fix) (void)acc_.update_position(epoch.solution.ecef_m);
   if (!acc_.begin_epoch(t)) {
     out.status = Status::InvalidArgument;
     return;
   }
-  for (const SatelliteRow& s : epoch.sats) {
+  out.window_reset = config_.accumulate.window_s > 0.0f &&
+                     acc_.motion_resets() + acc_.time_resets() + clock_resets_ != resets;
+  for (SatelliteRow& s : epoch.sats) {
     if (s.label != static_cast<std::int8_t>(Label::Los) && s.label != static_cast<std::int8_t>(Label::Nlos)) continue;
     if (!std::isfinite(s.azimuth_deg) || !std::isfinite(s.elevation_deg) || s.elevation_deg < 0.0f) continue;
     if (std::isfinite(s.nlos_score) && std::fabs(s.nlos_score) < config_.label_margin) {  // NaN margin: none
@@ -51,6 +59,7 @@ void SkymaskStage::process(EpochResult& epoch) {
     SkyPoint p{s.azimuth_deg, s.elevation_deg, s.label == static_cast<std::int8_t>(Label::Los)};
     const std::uint32_t stored = acc_.stored();
     if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p) != Status::Ok) continue;
+    s.in_skymask = 1;
     out.epoch_points = static_cast<std::uint16_t>(out.epoch_points + (acc_.stored() - stored));
   }
   if (source_ != nullptr) {
@@ -61,10 +70,13 @@ void SkymaskStage::process(EpochResult& epoch) {
     out.side_points = static_cast<std::uint16_t>(acc_.stored() - stored);
   }
   out.points = static_cast<std::uint16_t>(acc_.size());
+  for (std::size_t i = 0; i < acc_.size(); ++i) out.los_points = static_cast<std::uint16_t>(out.los_points + acc_.points()[i].los);
   if (acc_.size() == 0) return;  // no labelled satellite in the window: no estimate
   Status st = Status::InvalidArgument;
   if (config_.method == Method::Spline) {
-    st = spline_.estimate(acc_.points(), acc_.size(), config_.spline, out.mask_deg);
+    SplineInfo info;
+    st = spline_.estimate(acc_.points(), acc_.size(), config_.spline, out.mask_deg, &info);
+    out.sky_default = info.sky_default;
   } else if (config_.method == Method::Svm && svm_ != nullptr) {
     st = svm_->estimate(acc_.points(), acc_.size(), config_.svm, out.mask_deg);
   }

@@ -42,6 +42,17 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
         assert e.skymask_info["uncertain_labels"] == len(labelled_points(e, 0.0)[0]) - len(az)
         np.testing.assert_allclose(e.skymask, sm.estimate(az, el, los, method="spline"), atol=1e-3)
         assert e.sky_visibility == pytest.approx(sm.sky_visibility(e.skymask), abs=1e-6)
+        # What the estimate rests on: the satellites taken are flagged, LOS counted, and the
+        # spline's no-sky default reported as the estimator itself reports it.
+        s = e.sats
+        keep = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & (s["elevation_deg"] >= 0)
+        keep &= ~(np.abs(s["nlos_score"]) < 5.0)
+        assert np.array_equal(s["in_skymask"].astype(bool), keep)
+        assert e.skymask_info["los_points"] == int(np.sum(los))
+        _, info = sm.estimate(az, el, los, method="spline", info=True)
+        assert e.skymask_info["sky_default"] == info["sky_default"]
+        assert not e.skymask_info["window_reset"]  # no window
+    assert {e.skymask_info["sky_default"] for e in with_mask} == {True, False}  # the log has both
     # Epochs without a labelled satellite (ephemerides not yet decoded) have none.
     for e in eps:
         if e.skymask is None:
@@ -59,6 +70,27 @@ def test_engine_accumulation_equals_the_python_accumulator():
         if e.skymask is not None:
             assert e.skymask_info["points"] == len(acc)
             np.testing.assert_allclose(e.skymask, acc.estimate(method="spline"), atol=1e-3)
+
+
+def test_a_window_that_starts_anew_says_so():
+    # The log fed twice: the second copy's times go back, so the window is cleared on its first
+    # epoch and counted as a time reset.
+    eng = Engine(skymask_window_s=60)
+    data = BUNDLED_LOG.read_bytes()
+    first = eng.feed(data) + eng.flush()
+    # Within the first copy the early fixes move as ephemerides arrive: each confirmed move
+    # restarts the window, flagged on its epoch.
+    moved = eng.stats()["skymask_window_resets"]
+    assert moved["clock"] == moved["time"] == 0
+    assert sum(e.skymask_info["window_reset"] for e in first) == moved["motion"]
+    second = eng.feed(data) + eng.flush()
+    resets = [i for i, e in enumerate(second) if e.skymask_info["window_reset"]]
+    after = eng.stats()["skymask_window_resets"]
+    assert after["time"] == 1 and resets[0] == 0 and len(resets) == 1 + after["motion"] - moved["motion"]
+    # The Python accumulator says it too.
+    acc = sm.Accumulator(window_s=60)
+    assert not acc.add(10.0, [10.0], [20.0], [True]) and not acc.add(11.0, [20.0], [20.0], [True])
+    assert acc.add(5.0, [30.0], [20.0], [True]) and acc.time_resets == 1 and len(acc) == 1
 
 
 def test_label_margin_by_classifier_and_explicit():

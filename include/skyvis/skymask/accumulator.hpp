@@ -74,6 +74,8 @@ class Accumulator {
   /// New points stored so far (appended or in a bound's place; not refreshes or thinned ones).
   std::uint32_t stored() const { return stored_; }
   std::uint32_t motion_resets() const { return motion_resets_; }
+  /// Windows cleared because an epoch's time was earlier than the newest point's.
+  std::uint32_t time_resets() const { return time_resets_; }
 
  private:
   void expire(double t_s);
@@ -107,7 +109,7 @@ class Accumulator {
   double anchor_m_[3] = {0, 0, 0};
   bool have_anchor_ = false;
   int away_count_ = 0;
-  std::uint32_t dropped_full_ = 0, thinned_full_ = 0, motion_resets_ = 0, stored_ = 0;
+  std::uint32_t dropped_full_ = 0, thinned_full_ = 0, motion_resets_ = 0, time_resets_ = 0, stored_ = 0;
   /// Per bin: index of the lowest LOS / highest NLOS point (-1: none); valid unless dirty.
   std::int16_t low_los_[kBoundaryBins] = {};
   std::int16_t high_nlos_[kBoundaryBins] = {};

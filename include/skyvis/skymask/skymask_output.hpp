@@ -20,8 +20,18 @@ struct SkymaskOutput {
   float mask_deg[kSkymaskBins] = {};  ///< boundary elevation, element i at azimuth i+1° [deg]
   float sky_visibility = 0.0f;   ///< fraction of the sky above the boundary [0, 1]
   std::uint16_t points = 0;      ///< points the estimate used (accumulated window incl. side input)
-  std::uint16_t epoch_points = 0;  ///< this epoch's satellites stored (not those that only refresh one)
-  std::uint16_t side_points = 0;   ///< … and this epoch's side-input points
+  std::uint16_t los_points = 0;  ///< … of them LOS (0: no evidence of sky at all)
+  /// This epoch's satellites newly stored. In a window a satellite that stays put only refreshes
+  /// its stored point and is not counted here; SatelliteRow::in_skymask marks every one taken.
+  std::uint16_t epoch_points = 0;
+  std::uint16_t side_points = 0;   ///< … and this epoch's side-input points newly stored
+  /// Spline: fewer than min_selected LOS satellites were selected, so the sky outline is its
+  /// no-information default (paper 000: the skyline cannot be estimated, 90°) and the boundary
+  /// rests on the building outline and that default alone.
+  bool sky_default = false;
+  /// The accumulation window started anew this epoch (the receiver moved, the receiver clock
+  /// was reset, or time went back); never set without a window.
+  bool window_reset = false;
   /// This epoch's tracked satellites left out because their label lies within the label margin
   /// (SkymaskConfig::label_margin).
   std::uint16_t uncertain_labels = 0;

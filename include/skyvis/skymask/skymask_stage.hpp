@@ -65,6 +65,8 @@ class SkymaskStage {
   /// Forgets the accumulated window (clock reset, new recording).
   void reset() { acc_.clear(); }
   const Accumulator& accumulator() const { return acc_; }
+  /// Windows cleared because the receiver clock was reset (EpochResult::clock_reset).
+  std::uint32_t clock_resets() const { return clock_resets_; }
 
   /// Runs after the satellite labels; writes epoch.skymask.
   void process(EpochResult& epoch);
@@ -75,6 +77,7 @@ class SkymaskStage {
   SplineEstimator spline_;
   SvmEstimator* svm_ = nullptr;
   SkyPointSource* source_ = nullptr;
+  std::uint32_t clock_resets_ = 0;
 };
 
 }  // namespace skyvis::skymask
