@@ -42,7 +42,9 @@ std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, con
 void check(Status st, const char* what) {
   if (st == Status::Ok) return;
   if (st == Status::CapacityExceeded)
-    throw py::value_error(std::string(what) + ": more points than SKYVIS_MAX_SKYMASK_POINTS / SKYVIS_MAX_SVM_POINTS");
+    throw py::value_error(std::string(what) +
+                          ": over the core's fixed capacity (SKYVIS_MAX_SKYMASK_POINTS points; the SVM's points "
+                          "and anchors together SKYVIS_MAX_SVM_POINTS)");
   if (st == Status::InvalidArgument)
     throw py::value_error(std::string(what) + ": invalid input (non-finite or out-of-range azimuth/elevation, or a bad parameter)");
   throw py::value_error(std::string(what) + ": " + status_name(st));

@@ -202,7 +202,7 @@ class Engine:
             raise ValueError("skymask parameters given with skymask off")
         if method in ("spline", "svm"):
             sm.check_params(method, params or {})
-        spline = sm._params(sm.SPLINE_DEFAULTS, (params or {}) if method == "spline" else {}, "spline")
+        spline = sm._spline_params((params or {}) if method == "spline" else {})
         svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
         if label_margin is not None and not (np.isfinite(label_margin) and label_margin >= 0.0):

@@ -64,11 +64,29 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
                          f"(known: {', '.join(defaults)})")
     out = dict(defaults)
     for key, value in given.items():
+        kind = type(defaults[key])
         try:  # the core takes the defaults' types (int counts, float angles)
-            out[key] = type(defaults[key])(value)
-        except (TypeError, ValueError):
+            out[key] = kind(value)
+        except (TypeError, ValueError, OverflowError):
             raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
+        if kind is int and out[key] != value:  # 2.7 satellites: refused, not truncated
+            raise ValueError(f"{method} parameter {key} must be a whole number, not {value!r}")
     return out
+
+
+#: The spline parameters that the dense_* values replace from dense_points points on.
+DENSE_REPLACED = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations")
+
+
+def _spline_params(given: dict) -> dict:
+    """The spline's parameters with the defaults filled in. A value given for one of
+    :data:`DENSE_REPLACED` holds for dense point sets too unless its dense_* value is given as
+    well: a parameter the user set is never replaced behind their back."""
+    p = _params(SPLINE_DEFAULTS, given, "spline")
+    for key in DENSE_REPLACED:
+        if key in given and f"dense_{key}" not in given:
+            p[f"dense_{key}"] = p[key]
+    return p
 
 
 def _svm_params(given: dict) -> dict:
@@ -77,6 +95,15 @@ def _svm_params(given: dict) -> dict:
     p = _params(SVM_DEFAULTS, given, "svm")
     if p["readout"] not in SVM_READOUTS:
         raise ValueError(f"svm readout must be one of {', '.join(SVM_READOUTS)}, not {p['readout']!r}")
+    if "p_min" in given and p["readout"] != "p-band":
+        raise ValueError("svm parameter p_min applies to readout='p-band' only (eqs. 10–11)")
+    return p
+
+
+def _naive_params(given: dict) -> dict:
+    p = _params(NAIVE_DEFAULTS, given, "naive")
+    if not (np.isfinite(p["window_deg"]) and 0.0 < p["window_deg"] <= 180.0):
+        raise ValueError(f"naive window_deg must be in (0, 180], not {p['window_deg']!r}")
     return p
 
 
@@ -88,7 +115,7 @@ def check_params(method: str, params: dict) -> None:
     if method == "svm":
         _svm_params(params)
     else:
-        _params(SPLINE_DEFAULTS, params, method)
+        _spline_params(params)
     n = _core.MAX_SKYMASK_POINTS
     k = np.arange(n)
     el = 5.0 + 80.0 * ((k * 0.6180339887) % 1.0)  # spread over the sky, both classes
@@ -106,17 +133,26 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
 
     method "spline" (paper 000; parameters :data:`SPLINE_DEFAULTS`), "svm" (paper 001;
     :data:`SVM_DEFAULTS`) or "naive" (the baseline). With ``info=True`` returns
-    ``(mask, details)``. Defined for every input: no LOS point gives 90° everywhere (no evidence
-    of sky), only LOS points an open sky."""
+    ``(mask, details)``. Defined for every input up to :data:`skyvis._core.MAX_SKYMASK_POINTS`
+    points (the core's fixed capacity; an :class:`Accumulator` thins more to the bounds of
+    every azimuth bin). Without points or without LOS points the estimators fall back to what
+    they assume of unseen sky: the spline 90° everywhere (paper 000: no sky outline; ``info``
+    says ``sky_default``), the SVM and the baseline 45° where nothing lies near (the SVM's
+    decision between its LOS anchors at 90° and NLOS anchors at 0°; the baseline's midpoint
+    of 0° and 90°). Only LOS points give an open sky below them."""
     az, el, lo = _points(az_deg, el_deg, los)
+    if az.size > _core.MAX_SKYMASK_POINTS:
+        raise ValueError(f"{az.size} points: an estimate takes at most {_core.MAX_SKYMASK_POINTS} (the core's "
+                         "fixed capacity, SKYVIS_MAX_SKYMASK_POINTS); thin them, or add them to an Accumulator, "
+                         "which keeps each azimuth bin's bounds")
     if method == "spline":
-        p = _params(SPLINE_DEFAULTS, params, method)
+        p = _spline_params(params)
         mask, details = _core.skymask_spline(az, el, lo, p)
     elif method == "svm":
         p = _svm_params(params)
         mask, details = _core.skymask_svm(az, el, lo, p)
     elif method == "naive":
-        p = _params(NAIVE_DEFAULTS, params, method)
+        p = _naive_params(params)
         mask, details = _core.skymask_naive(az, el, lo, **p), {}
     else:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
@@ -220,7 +256,9 @@ def sky_visibility(mask: Any) -> float:
         raise ValueError(f"a skymask has 360 elements, got {m.size}")
     if not np.all(np.isfinite(m)):
         raise ValueError("skymask contains NaN or infinite values")
-    return float(np.sum(90.0 - np.clip(m, 0.0, 90.0)) / (90.0 * 360.0))
+    if np.any((m < 0.0) | (m > 90.0)):
+        raise ValueError(f"skymask elevations outside [0, 90] degrees: {m[(m < 0.0) | (m > 90.0)][:3].tolist()}")
+    return float(np.sum(90.0 - m) / (90.0 * 360.0))
 
 
 def elevation_errors(estimated: Any, true: Any) -> np.ndarray:

@@ -214,8 +214,41 @@ def test_bad_method_parameter_and_capacity():
     with pytest.raises(ValueError, match="invalid input"):
         sm.estimate([1.0], [2.0], [True], p=2.0)
     n = _core.MAX_SKYMASK_POINTS + 1
-    with pytest.raises(ValueError, match="SKYVIS_MAX_SKYMASK_POINTS"):
+    with pytest.raises(ValueError, match=f"{n} points: an estimate takes at most {n - 1}"):
         sm.estimate(np.zeros(n), np.ones(n), np.ones(n, bool))
+
+
+def test_parameters_are_refused_rather_than_bent():
+    # Found in review: each of these was accepted and changed nothing or something else.
+    az, el, los = sampled_sky(40, 2)
+    with pytest.raises(ValueError, match="min_selected must be a whole number"):
+        sm.estimate(az, el, los, min_selected=2.7)  # was truncated to 2
+    np.testing.assert_array_equal(sm.estimate(az, el, los, min_selected=3.0), sm.estimate(az, el, los, min_selected=3))
+    for w in (float("nan"), float("inf"), -5.0, 0.0, 181.0):
+        with pytest.raises(ValueError, match="naive window_deg"):
+            sm.estimate(az, el, los, method="naive", window_deg=w)
+    with pytest.raises(ValueError, match="p_min applies to readout='p-band'"):
+        sm.estimate(az, el, los, method="svm", p_min=0.99)  # the crossing read-out has no p
+    band = sm.estimate(az, el, los, method="svm", readout="p-band")
+    assert not np.array_equal(band, sm.estimate(az, el, los, method="svm", readout="p-band", p_min=0.99))
+    for bad in (np.full(360, -30.0), np.full(360, 120.0)):
+        with pytest.raises(ValueError, match=r"outside \[0, 90\]"):
+            sm.sky_visibility(bad)
+
+
+def test_a_given_spline_parameter_holds_for_dense_point_sets():
+    # From dense_points points on the dense_* values replace window_deg, p, … — but not one the
+    # caller set: p given alone changes a 250-point estimate as it changes a 40-point one.
+    rng = np.random.default_rng(4)
+    az, el = rng.uniform(0, 360, 250), np.degrees(np.arcsin(rng.uniform(0, 1, 250)))
+    los = el > np.interp(az, AZ, SKYLINE, period=360)
+    base = sm.estimate(az, el, los)
+    stiff = sm.estimate(az, el, los, p=1e-2)
+    assert np.abs(stiff - base).max() > 1.0
+    np.testing.assert_array_equal(stiff, sm.estimate(az, el, los, p=1e-2, dense_p=1e-2))
+    np.testing.assert_array_equal(base, sm.estimate(az, el, los, p=1e-2, dense_p=sm.SPLINE_DEFAULTS["dense_p"]))
+    assert set(sm.DENSE_REPLACED) == {k[len("dense_"):] for k in sm.SPLINE_DEFAULTS
+                                      if k.startswith("dense_") and k != "dense_points"}
 
 
 def test_sky_visibility_definition():

@@ -191,10 +191,19 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
                 ["--skymask-label-margin", "nan"], ["--skymask-param", "p=-1"],
                 ["--skymask-param", "envelope_passes=-1"], ["--skymask-param", "dense_p=2"],
                 ["--skymask", "svm", "--skymask-param", "C=0"],
-                ["--skymask", "svm", "--skymask-param", "anchor_step_deg=2"]):
+                ["--skymask", "svm", "--skymask-param", "anchor_step_deg=2"],
+                ["--skymask", "svm", "--skymask-param", "p_min=0.99"],  # no effect with the default read-out
+                ["--skymask", "svm", "--skymask-param", "readout=sideways"],
+                ["--skymask-param", "min_selected=2.5"]):
         r = run_cli(BUNDLED_LOG, *bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
         assert r.stdout == "", bad  # rejected before any epoch
+    # The p-band read-out (paper 001 eqs. 10–11) is reachable from the command line.
+    r = run_cli(BUNDLED_LOG, "--skymask", "svm", "--skymask-param", "readout=p-band", "--skymask-param", "p_min=0.8",
+                "-q")
+    assert r.returncode == 0, r.stderr
+    band = json.loads(r.stdout.splitlines()[-1])
+    assert band["skymask"] != json.loads(run_cli(BUNDLED_LOG, "--skymask", "svm", "-q").stdout.splitlines()[-1])["skymask"]
 
 
 def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):

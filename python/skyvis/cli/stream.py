@@ -171,17 +171,23 @@ def _signal_thresholds(specs: list[str]) -> dict:
     return out
 
 
+#: Estimator parameters whose values are names, not numbers.
+_TEXT_PARAMS = ("readout",)
+
+
 def _skymask_params(specs: list[str]) -> dict:
-    """{name: float} from "KEY=VALUE" items."""
+    """{name: float, or str for _TEXT_PARAMS} from "KEY=VALUE" items."""
     out = {}
     for spec in specs:
         key, sep, value = spec.partition("=")
+        key = key.strip()
         try:
             if not sep:
                 raise ValueError
-            out[key.strip()] = float(value)
+            out[key] = value.strip() if key in _TEXT_PARAMS else float(value)
         except ValueError:
-            raise SkyvisError(f"--skymask-param {spec!r}: expected KEY=NUMBER, e.g. p=1e-6") from None
+            raise SkyvisError(f"--skymask-param {spec!r}: expected KEY=NUMBER, e.g. p=1e-6 "
+                              "(or readout=crossing|p-band)") from None
     return out
 
 
