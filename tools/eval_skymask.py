@@ -315,8 +315,13 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=100, help="flip runs per accuracy level for Fig. 15 (0: skip)")
     ap.add_argument("--no-replay", action="store_true", help="skip the C/N0 and SVM classification tables")
     args = ap.parse_args()
-    if args.every < 1 or args.window < 0 or args.runs < 0 or args.tle_max < 1:
-        print("eval_skymask: error: --every >= 1, --window >= 0, --runs >= 0, --tle-max >= 1", file=sys.stderr)
+    from skyvis import _core
+
+    finest = 360.0 / _core.BOUNDARY_BINS
+    if (args.every < 1 or not args.window >= 0 or args.runs < 0 or args.tle_max < 1 or args.leo_every < 1
+            or not (args.boundary_bin == 0 or finest <= args.boundary_bin <= 360.0)):
+        print("eval_skymask: error: --every >= 1, --window >= 0, --runs >= 0, --tle-max >= 1, --leo-every >= 1, "
+              f"--boundary-bin 0 or in [{finest:g}, 360]", file=sys.stderr)
         return 2
     from skyvis.sim import scenario as scenario_mod
 

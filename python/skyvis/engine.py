@@ -128,7 +128,7 @@ class Engine:
         cn0_threshold: float = 35.0,
         cn0_thresholds: Optional[dict] = None,
         svm_model: Any = None,
-        skymask: str = "spline",
+        skymask: Optional[str] = None,
         skymask_params: Optional[dict] = None,
         skymask_window_s: float = 0.0,
         skymask_accumulate: Optional[dict] = None,
@@ -146,7 +146,9 @@ class Engine:
         file path or a fitted :class:`skyvis.svm.SVC`; default the packaged model) or "none".
 
         Skymask (every epoch, from the labelled satellites; non-tracked ones are NLOS):
-        ``skymask`` "spline" (paper 000), "svm" (paper 001) or "off"; ``skymask_params`` the
+        ``skymask`` "spline" (paper 000), "svm" (paper 001) or "off"; None: "spline", or "off"
+        with ``classifier`` "none", which labels nothing (an estimator asked for then is a
+        ValueError); ``skymask_params`` the
         chosen estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` /
         ``SVM_DEFAULTS``); ``skymask_window_s`` > 0 accumulates the satellites of that many
         seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`).
@@ -157,6 +159,10 @@ class Engine:
             raise ValueError(f"classifier must be one of {', '.join(CLASSIFIERS)}, not {classifier!r}")
         if mode == "wls-ne" and classifier == "none":
             raise ValueError("mode wls-ne excludes NLOS satellites: it needs a classifier (cn0 or svm)")
+        if classifier == "none" and skymask not in (None, "off"):
+            raise ValueError(f"skymask {skymask} needs LOS/NLOS labels: not with classifier none")
+        if skymask is None:
+            skymask = "off" if classifier == "none" else "spline"
         if not (np.isfinite(cn0_threshold) and 0.0 <= cn0_threshold <= 100.0):
             raise ValueError(f"C/N0 threshold must be in [0, 100] dB-Hz, not {cn0_threshold}")
         per_signal = [(int(g), int(sig), float(t)) for (g, sig), t in (cn0_thresholds or {}).items()]

@@ -125,6 +125,11 @@ def test_svm_and_off_and_parameters():
     assert n > 50
     _, eps = epochs(skymask="off")
     assert all(e.skymask is None and e.sky_visibility is None for e in eps)
+    # Without a classifier nothing is labelled: the skymask is off unless asked for, then refused.
+    eng, eps = epochs(classifier="none")
+    assert eng.options["skymask"] == "off" and all(e.skymask is None for e in eps)
+    with pytest.raises(ValueError, match="needs LOS/NLOS labels"):
+        Engine(classifier="none", skymask="spline")
     with pytest.raises(ValueError, match="unknown spline parameters"):
         Engine(skymask_params=dict(sigma_deg=3))
     with pytest.raises(ValueError, match="unknown svm parameters"):
@@ -194,7 +199,9 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
                 ["--skymask", "svm", "--skymask-param", "anchor_step_deg=2"],
                 ["--skymask", "svm", "--skymask-param", "p_min=0.99"],  # no effect with the default read-out
                 ["--skymask", "svm", "--skymask-param", "readout=sideways"],
-                ["--skymask-param", "min_selected=2.5"]):
+                ["--skymask-param", "min_selected=2.5"],
+                ["--classifier", "none", "--skymask", "svm"],  # nothing labelled: it would stay null
+                ["--classifier", "none", "--skymask-window", "60"]):
         r = run_cli(BUNDLED_LOG, *bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, bad
         assert r.stdout == "", bad  # rejected before any epoch

@@ -107,9 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="C/N0 below which a signal is NLOS for --classifier cn0 (default 35 dB-Hz)")
     p.add_argument("--cn0-threshold-signal", action="append", default=[], metavar="GNSS:SIG=DBHZ",
                    help="threshold of one signal, e.g. GPS:L2CL=30 (repeatable)")
-    p.add_argument("--skymask", choices=SKYMASK_METHODS, default="spline",
+    p.add_argument("--skymask", choices=SKYMASK_METHODS,
                    help="skymask estimator from the labelled satellites: spline (paper 000, default), svm "
-                        "(paper 001) or off")
+                        "(paper 001) or off (the default with --classifier none: nothing is labelled)")
     p.add_argument("--skymask-window", type=float, metavar="S",
                    help="accumulate the satellites of the last S seconds for the skymask (default 0: each "
                         "epoch on its own; a fix that moves resets the window)")
@@ -289,6 +289,17 @@ def _check_output(args: argparse.Namespace) -> None:
 
 def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
     """Options that would have no effect with the others given are errors, not ignored."""
+    if args.classifier == "none":  # the skymask takes the classifier's labels: without, nothing
+        given = [name for name, on in (("--skymask " + str(args.skymask), args.skymask not in (None, "off")),
+                                       ("--skymask-window", args.skymask_window is not None),
+                                       ("--skymask-label-margin", args.skymask_label_margin is not None),
+                                       ("--skymask-param", bool(args.skymask_param)), ("--tle", bool(args.tle)))
+                 if on]
+        if given:
+            raise SkyvisError(f"{given[0]} needs LOS/NLOS labels: not with --classifier none")
+        args.skymask = "off"
+    elif args.skymask is None:
+        args.skymask = "spline"
     if args.classifier != "cn0":
         if args.cn0_threshold is not None:
             raise SkyvisError(f"--cn0-threshold applies to --classifier cn0, not {args.classifier}")

@@ -1,0 +1,87 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""tools/eval_skymask.py, the script that prints the skymask acceptance tables: on a simulated
+canyon whose true skymask is analytic, its true visibility and its baseline columns recomputed
+here from the truth file by an independent implementation of the issue's naive rule."""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, SHARED
+
+TOOL = ROOT / "tools" / "eval_skymask.py"
+pytestmark = pytest.mark.skipif(not (SHARED / "ubx" / "f9p_sfrbx_only_3h.ubx").exists(), reason="../shared/data absent")
+
+
+def run_tool(*args):
+    return subprocess.run([sys.executable, str(TOOL), *map(str, args)], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def canyon(tmp_path_factory):
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim import simulator
+
+    out = tmp_path_factory.mktemp("eval_canyon")
+    (result,) = simulator.run(scenario_mod.load(ROOT / "scenarios" / "deep_canyon.toml"), out)
+    return out, result
+
+
+def naive(az, el, los, window=15.0):
+    """The issue's baseline, written afresh: per azimuth, the midpoint of the highest NLOS and
+    the lowest LOS elevation within ±15° (none: 0° and 90°)."""
+    out = np.empty(360)
+    for i in range(360):
+        near = np.abs((az - (i + 1) + 180.0) % 360.0 - 180.0) <= window
+        hi = el[near & ~los].max(initial=0.0)
+        lo = el[near & los].min(initial=90.0)
+        out[i] = 0.5 * (hi + lo)
+    return out
+
+
+def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
+    out, result = canyon
+    r = run_tool("--scenario", ROOT / "scenarios" / "deep_canyon.toml", "--sim", out, "--no-replay", "--runs", "0",
+                 "--every", "100")
+    assert r.returncode == 0, r.stderr
+    tables = r.stdout.split("\n### ")
+    rows = {t.splitlines()[0]: next(line for line in t.splitlines() if line.startswith("| deep |")) for t in tables[1:]
+            if any(line.startswith("| deep |") for line in t.splitlines())}
+    # single epoch and accumulated, GNSS alone and with LEO, under the simulated sky and under the
+    # element sets' five-system sky
+    assert len(rows) == 8
+    # The canyon's skyline: walls 6 m either side, 40 m left and 35 m right of the street (20°).
+    a = np.arange(1.0, 361.0)
+    s = np.sin(np.radians(a - 20.0))
+    mask = np.degrees(np.arctan((np.where(s > 0, 35.0, 40.0) - 1.5) * np.abs(s) / 6.0))
+    true_vis = np.sum(90.0 - mask) / (90.0 * 360.0)
+    for title, row in rows.items():
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert float(cells[1]) == pytest.approx(100 * true_vis, abs=0.06), title
+    # Table 1's baseline columns from the truth file's satellites (every 100th epoch).
+    epochs = [json.loads(line) for line in open(result["truth"], encoding="utf-8")][::100]
+    vis, dels = [], []
+    for e in epochs:
+        sats = [x for x in e["sats"] if x["el"] > 0.0]
+        est = naive(np.array([x["az"] for x in sats]), np.array([x["el"] for x in sats]),
+                    np.array([x["state"] == "LOS" for x in sats]))
+        vis.append(np.sum(90.0 - est) / (90.0 * 360.0))
+        dels.append(np.abs(est - mask))
+    (single,) = [row for title, row in rows.items() if title.startswith("1. GNSS only (simulated")]
+    cells = [c.strip() for c in single.strip("|").split("|")]
+    assert float(cells[9]) == pytest.approx(100 * np.mean(np.abs(np.array(vis) - true_vis)), abs=0.06)
+    d = np.concatenate(dels)
+    assert [float(x) for x in cells[10].split("/")] == pytest.approx([d.mean(), d.std(), d.max()], abs=0.06)
+    assert re.search(r"\| \*\*mean\*\* \|", r.stdout)
+
+
+@pytest.mark.parametrize("bad", [["--every", "0"], ["--leo-every", "0"], ["--boundary-bin", "1"], ["--tle-max", "0"],
+                                 ["--window", "nan"]])
+def test_bad_arguments_are_one_line(bad, tmp_path):
+    r = run_tool("--sim", tmp_path, *bad)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
