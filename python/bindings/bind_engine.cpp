@@ -240,7 +240,7 @@ class PySkyPointSource final : public skymask::SkyPointSource {
     try {
       add(week, tow_s, rx, into);
     } catch (py::error_already_set& e) {
-      error_ = e.what();
+      error_ = py::str(e.value()).cast<std::string>();  // its message: what() appends the traceback
     } catch (const std::exception& e) {
       error_ = e.what();
     }

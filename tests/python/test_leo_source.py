@@ -140,3 +140,55 @@ def test_scenario_tle_time_is_checked(tmp_path, extra, message):
     path.write_text(text)
     with pytest.raises(scenario_mod.ScenarioError, match=message):
         scenario_mod.load(path)
+
+
+def _truth_of(epochs, path, ecef=None, leo_time_s=None, mask=lambda i: [20.0] * 360):
+    """A truth file at the log's own epoch times: at its fixes, or all at `ecef`."""
+    with open(path, "w", encoding="utf-8") as f:
+        for i, e in enumerate(epochs):
+            rec = {"week": e.week, "tow": e.tow, "ecef": list(ecef if ecef is not None else e.solution["ecef_m"]),
+                   "skymask": mask(i)}
+            if leo_time_s is not None:
+                rec["leo_time_s"] = leo_time_s
+            f.write(json.dumps(rec) + "\n")
+    return path
+
+
+def test_cli_refuses_a_truth_of_another_time_place_or_a_stale_sky(leo_sim, tmp_path):
+    from conftest import BUNDLED_LOG
+
+    fixed = [e for e in replay(BUNDLED_LOG) if e.solution["fix"]]
+    tokyo = (-3959000.0, 3352000.0, 3697000.0)
+    noon = 2323 * 604800.0 + 2 * 86400.0 + 12 * 3600.0 + 18.0  # 2024-07-16 12:00 UTC, the sets' day
+    cases = [
+        # the Shibuya scenario's truth with the Manchester log: no epoch at the log's times
+        ([leo_sim[1]], "has no epoch at GPS week"),
+        # the log's times, but 9000 km away
+        ([_truth_of(fixed, tmp_path / "far.jsonl", ecef=tokyo, leo_time_s=noon)], "km from this log's position"),
+        # the right place and time, but 2024 element sets propagated to the log's 2026 sky
+        ([_truth_of(fixed, tmp_path / "stale.jsonl")], "days from the LEO time"),
+    ]
+    for (truth,), message in cases:
+        r = run_cli(BUNDLED_LOG, "--truth", truth, "--tle", *TLES, "-q")
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+        assert message in r.stderr, r.stderr
+    # The same with the sets' own sky time: accepted, and LEO points join the skymask.
+    r = run_cli(BUNDLED_LOG, "--truth", cases[2][0][0], "--tle", *TLES, "--tle-time", "2024-07-16T12:00:00Z", "-q")
+    assert r.returncode == 0, r.stderr
+    assert max(json.loads(line)["skymask_side_points"] for line in r.stdout.splitlines()) > 0
+
+
+def test_leo_visibility_follows_the_truth_epoch_by_epoch(tmp_path):
+    # A moving receiver's truth changes its skymask: each epoch's LEO labels come from its own
+    # epoch's mask (an open sky at even epochs, a closed one at odd), not from the first.
+    from conftest import BUNDLED_LOG
+    from skyvis.sim.truth import SimTruth
+
+    fixed = [e for e in replay(BUNDLED_LOG) if e.solution["fix"]][:6]
+    truth = SimTruth(_truth_of(fixed, tmp_path / "t.jsonl", mask=lambda i: [0.0 if i % 2 == 0 else 90.0] * 360))
+    noon = 2323 * 604800.0 + 2 * 86400.0 + 12 * 3600.0 + 18.0
+    source = LeoSkySource(load_tles(TLES), truth.mask_at, leo_time_s=noon)
+    for i, e in enumerate(fixed):
+        az, el, los = source(e.week, e.tow, e.solution["ecef_m"])
+        assert len(az) > 10
+        assert np.all(los == (el > 0.0)) if i % 2 == 0 else not np.any(los)

@@ -224,7 +224,8 @@ def test_bad_scenarios_give_one_error_line(tmp_path, case):
 @needs_shared
 def test_nav_pvt_and_leo_truth(tmp_path):
     tle = SHARED / "tle" / "celestrak_2024-07-16" / "iridium-next.txt"
-    text = open_sky_text(10).replace("duration_s = 10", f'duration_s = 10\ntle = "{tle}"') + "\n[output]\nnav_pvt = true\n"
+    text = open_sky_text(10).replace(
+        "duration_s = 10", f'duration_s = 10\ntle = "{tle}"\ntle_time = "2024-07-16T12:00:00Z"') + "\n[output]\nnav_pvt = true\n"
     p = write_scenario(tmp_path, text)
     assert sim_cli(p, "-o", tmp_path, "--no-plots").returncode == 0
     truth = list(simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl"))

@@ -215,7 +215,7 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
 
 def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
     truth = tmp_path / "t.truth.jsonl"
-    truth.write_text(json.dumps({"skymask": [20.0] * 360}) + "\n")
+    truth.write_text(json.dumps({"week": 2414, "tow": 0.0, "ecef": [0.0, 0.0, 0.0], "skymask": [20.0] * 360}) + "\n")
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
     assert r.returncode == 0, r.stderr
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plain", "-q", "-o", tmp_path / "plain.jsonl")

@@ -120,13 +120,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="estimator parameter, e.g. p=1e-6 (spline) or sigma_deg=10 (svm) (repeatable; names in "
                         "skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
-                   help="simulator truth (.truth.jsonl): the skyplot draws the true skymask beside the estimate")
+                   help="simulator truth of this log (.truth.jsonl): the skyplot draws its true skymask (first "
+                        "epoch) beside the estimate; --tle labels LEO satellites by each epoch's own truth (a "
+                        "truth of another time or place is an error)")
     p.add_argument("--tle", nargs="+", action="extend", metavar="FILE", default=[],
                    help="two-line element files: LEO satellites (SGP4) join the skymask as extra points; their "
                         "visibility comes from --truth (receivers do not measure LEO yet)")
     p.add_argument("--tle-time", metavar="UTC",
                    help="UTC of the LEO sky at the first epoch, e.g. 2024-07-16T12:00:00Z (default: the truth "
-                        "file's LEO time, else the log's own time)")
+                        "file's LEO time, else the log's own time; element sets more than 30 days from it are "
+                        "an error)")
     p.add_argument("--tle-max", type=int, metavar="N",
                    help="LEO points per epoch at most (the subset spread most evenly over the sky; default 200)")
     p.add_argument("--no-prescan", action="store_true",
@@ -192,38 +195,31 @@ def _skymask_params(specs: list[str]) -> dict:
 
 
 def _read_truth(path: str):
-    """The true skymask of a simulator truth file (its first epoch: the receiver is static) and
-    the GPS seconds of its LEO sky at that epoch (None when it has none)."""
-    import json
+    """The simulator truth file: every epoch's true skymask and position (skyvis.sim.truth)."""
+    from skyvis.sim.truth import SimTruth
 
     try:
-        with open(path, encoding="utf-8") as f:
-            first = json.loads(f.readline())
-        mask = first["skymask"]
-        if len(mask) != 360:
-            raise ValueError(f"skymask has {len(mask)} values, not 360")
-        leo_time = first.get("leo_time_s")
-        return mask, (float(leo_time) if leo_time is not None else None)
+        return SimTruth(path)
     except OSError as exc:
         raise SkyvisError(f"cannot read truth {path}: {exc.strerror or exc}") from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise SkyvisError(f"{path}: not a simulator truth file ({exc})") from None
+    except ValueError as exc:
+        raise SkyvisError(str(exc)) from None
 
 
-def _leo_source(args: argparse.Namespace, true_skymask, truth_leo_time):
+def _leo_source(args: argparse.Namespace, truth):
     from skyvis.gpstime import parse_utc, utc_to_gps
     from skyvis.leo_source import LeoSkySource
     from skyvis.sim.leo import load_tles
     from skyvis.sim.simulator import LEAP_S
 
-    if true_skymask is None:
+    if truth is None:
         raise SkyvisError("--tle needs --truth FILE: LEO visibility comes from the simulator until receivers "
                           "measure LEO signals")
     if args.tle_max is None:
         args.tle_max = 200
     if args.tle_max < 1:
         raise SkyvisError(f"--tle-max must be >= 1, not {args.tle_max}")
-    leo_time = truth_leo_time
+    leo_time = truth.leo_time_s
     if args.tle_time:
         try:
             week, tow = utc_to_gps(parse_utc(args.tle_time), LEAP_S)
@@ -234,7 +230,12 @@ def _leo_source(args: argparse.Namespace, true_skymask, truth_leo_time):
         tles = load_tles(args.tle)
     except (OSError, ValueError) as exc:
         raise SkyvisError(f"--tle: {exc}") from None
-    return LeoSkySource(tles, true_skymask, leo_time_s=leo_time, max_points=args.tle_max)
+    try:
+        # Visibility from the truth epoch of each log epoch (a moving receiver's changes), which
+        # also refuses a truth file of another time or place.
+        return LeoSkySource(tles, truth.mask_at, leo_time_s=leo_time, max_points=args.tle_max)
+    except ValueError as exc:
+        raise SkyvisError(f"--tle: {exc}") from None
 
 
 def _error(message: str) -> None:
@@ -427,9 +428,10 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
-    true_skymask, truth_leo_time = _read_truth(args.truth) if args.truth else (None, None)
+    truth = _read_truth(args.truth) if args.truth else None
+    true_skymask = truth.first_mask if truth is not None else None  # the skyplot's: the first epoch's
     if args.tle:
-        engine.set_sky_point_source(_leo_source(args, true_skymask, truth_leo_time))
+        engine.set_sky_point_source(_leo_source(args, truth))
     elif args.tle_time:
         raise SkyvisError("--tle-time needs --tle")
     progress = None
@@ -457,6 +459,8 @@ def run(args: argparse.Namespace) -> int:
         except SerialLost as exc:
             _error(str(exc))
             code = EXIT_LOST
+        except ValueError as exc:  # a side input that cannot go on (the LEO source's checks)
+            raise SkyvisError(str(exc)) from None
         except KeyboardInterrupt:
             for epoch in engine.flush():
                 output.write(epoch)

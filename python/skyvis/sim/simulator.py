@@ -162,10 +162,20 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
     if scenario.tle:
         from skyvis.sim.leo import LeoConstellation, load_tles, los_above_skymask
 
+        from skyvis.leo_source import MAX_TLE_AGE_DAYS
+        from skyvis.sim.leo import gps_to_utc_jd
+
         try:
-            leo = LeoConstellation(load_tles(scenario.tle), leap_s=LEAP_S)
+            tles = load_tles(scenario.tle)
+            leo = LeoConstellation(tles, leap_s=LEAP_S)
         except ValueError as exc:
             raise ScenarioError(f"[scenario] tle: {exc}") from None
+        t_leo0 = t0 if scenario.tle_time_s is None else scenario.tle_time_s
+        jd, fr = gps_to_utc_jd(int(t_leo0 // WEEK_S), t_leo0 % WEEK_S, LEAP_S)
+        age = float(np.median([abs(t.epoch_jd + t.epoch_fr - (float(jd) + float(fr))) for t in tles]))
+        if age > MAX_TLE_AGE_DAYS:  # SGP4 that far from the sets' epoch puts LEO satellites degrees off
+            raise ScenarioError(f"[scenario] tle: the element sets are {age:.0f} days from the scenario's LEO time; "
+                                "give tle_time (the UTC of their sky)")
     with UbxLogWriter(ubx_path) as writer, open(truth_path, "w", encoding="utf-8") as truth:
         # Frames broadcast before the start: a receiver that has been on for a while has them.
         source.advance(t0 - dt, writer)

@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""A simulator truth file (.truth.jsonl, one object per epoch) read for replay: the true skymask
+and position of every epoch, found by the epoch's time, so a moving receiver's LEO visibility
+comes from where it is at that epoch, and a log replayed against another scenario's truth is
+caught instead of labelled with another place's sky."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+
+WEEK_S = 604800.0
+#: An epoch of the log matches a truth epoch this close in time [s] (both carry the receiver's
+#: time tags, written to the microsecond).
+MATCH_S = 0.01
+#: The engine's position may be this far from the truth's before the file counts as another
+#: place's [m]: far beyond any urban fix error, far below a wrong city.
+MAX_OFFSET_M = 1000.0
+
+
+class SimTruth:
+    """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
+    for a file that is not one (with the line)."""
+
+    def __init__(self, path: Union[str, Path]) -> None:
+        self.path = str(path)
+        times, ecef, index, masks = [], [], [], []
+        seen: dict = {}
+        with open(path, encoding="utf-8") as f:
+            for n, line in enumerate(f, 1):
+                try:
+                    rec = json.loads(line)
+                    mask = tuple(float(v) for v in rec["skymask"])
+                    if len(mask) != 360 or not all(np.isfinite(mask)):
+                        raise ValueError(f"skymask has {len(mask)} values, not 360 finite ones")
+                    t = float(rec["week"]) * WEEK_S + float(rec["tow"])
+                    xyz = [float(v) for v in rec["ecef"]]
+                    if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
+                        raise ValueError("time or position is not finite")
+                    if n == 1:
+                        self.leo_time_s: Optional[float] = (float(rec["leo_time_s"]) if rec.get("leo_time_s")
+                                                            is not None else None)
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise ValueError(f"{path}:{n}: not a simulator truth record ({exc})") from None
+                if mask not in seen:  # a static receiver has one mask: keep each once
+                    seen[mask] = len(masks)
+                    masks.append(mask)
+                times.append(t)
+                ecef.append(xyz)
+                index.append(seen[mask])
+        if not times:
+            raise ValueError(f"{path}: empty truth file")
+        self.times_s = np.asarray(times)
+        self.ecef_m = np.asarray(ecef)
+        self._index = np.asarray(index)
+        self._masks = np.asarray(masks)
+
+    @property
+    def first_mask(self) -> np.ndarray:
+        return self._masks[self._index[0]]
+
+    def epoch(self, week: int, tow: float) -> int:
+        """Row of the truth epoch at this time; ValueError when the file has none there."""
+        t = week * WEEK_S + tow
+        i = int(np.argmin(np.abs(self.times_s - t)))
+        if abs(self.times_s[i] - t) > MATCH_S:
+            raise ValueError(f"{self.path} has no epoch at GPS week {week} tow {tow:.3f} s (it covers "
+                             f"{self.times_s[0] % WEEK_S:.3f}–{self.times_s[-1] % WEEK_S:.3f} s): "
+                             "not the truth of this log")
+        return i
+
+    def mask_at(self, week: int, tow: float, rx_ecef_m=None) -> np.ndarray:
+        """The true skymask at this epoch; with the engine's position, ValueError when that lies
+        more than MAX_OFFSET_M from the truth's (the truth of another place)."""
+        i = self.epoch(week, tow)
+        if rx_ecef_m is not None:
+            offset = float(np.linalg.norm(np.asarray(rx_ecef_m, dtype=float) - self.ecef_m[i]))
+            if offset > MAX_OFFSET_M:
+                raise ValueError(f"{self.path} is the truth of a receiver {offset / 1000.0:.1f} km from this "
+                                 "log's position: not the truth of this log")
+        return self._masks[self._index[i]]
