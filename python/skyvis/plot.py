@@ -258,7 +258,8 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
 
     Each satellite's track over the records; filled markers in the system's colour where
     tracked (circles when used in the solution, small diamonds when not), hollow grey where not
-    tracked; the last position is labelled (G05, E11, ...). ``skymask``: 360 boundary elevations
+    tracked; the last position is labelled (G05, E11, ...) and crossed when the classifier labels
+    it NLOS there (non-tracked satellites count as NLOS in the skymask). ``skymask``: 360 boundary elevations
     [deg], element i for azimuth i+1 deg, drawn as a filled silhouette down to the horizon (the
     true skymask of a simulation); ``estimated``: the engine's estimate, drawn as a red line.
     """
@@ -267,12 +268,14 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
 
     records = list(records)
     tracks: dict[tuple[str, int], list[tuple[float, float, bool, bool]]] = {}
+    nlos_last: dict[tuple[str, int], bool] = {}  # labelled NLOS at its last position
     for r in records:
         for s in r.get("sats") or []:
             if s.get("az") is None or s.get("el") is None or s["el"] < 0 or s.get("gnss") is None:
                 continue
             tracks.setdefault((s["gnss"], int(s["sv"])), []).append(
                 (math.radians(s["az"]), 90.0 - s["el"], bool(s.get("tracked")), bool(s.get("used"))))
+            nlos_last[(s["gnss"], int(s["sv"]))] = s.get("label") == "NLOS"
 
     fig = Figure(figsize=(8, 9), layout="constrained")
     ax = fig.add_subplot(projection="polar")
@@ -303,6 +306,8 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
         ax.plot(az, r, color=color, lw=0.6, alpha=0.4, zorder=2)
         _sky_markers(ax, az, r, tracked, used, color, size=9)
         _sky_markers(ax, az[-1:], r[-1:], tracked[-1:], used[-1:], color, size=60)
+        if nlos_last[(gnss, sv)]:
+            ax.scatter(az[-1:], r[-1:], marker="x", s=45, color="k", linewidths=1.2, zorder=6)
         ax.annotate(sat_label(gnss, sv), (az[-1], r[-1]), xytext=(5, 4), textcoords="offset points",
                     fontsize=8, color=color if tracked[-1] else _NOT_TRACKED_COLOR, zorder=5)
 
@@ -314,6 +319,8 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
         Line2D([], [], ls="", marker="D", color="k", markersize=4, label="tracked, not used"),
         Line2D([], [], ls="", marker="o", mfc="none", mec=_NOT_TRACKED_COLOR, label="not tracked"),
     ]
+    if any(nlos_last.values()):
+        handles.append(Line2D([], [], ls="", marker="x", color="k", label="labelled NLOS"))
     if skymask is not None:
         handles.append(Line2D([], [], color="0.35", lw=6, alpha=0.35,
                               label=f"true skymask ({_visibility(skymask):.0%} sky)"))

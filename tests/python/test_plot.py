@@ -230,6 +230,21 @@ def test_skyplot_png_with_and_without_skymask(tmp_path):
     assert a.shape == b.shape and not np.array_equal(a, b)
 
 
+def test_skyplot_crosses_the_satellites_labelled_nlos(tmp_path):
+    records = records_from(synthetic_reference(60), 0.0)
+    los = check_png(skyplot(records, tmp_path / "los.png", title="t"))
+    for s in records[-1]["sats"]:
+        if (s["gnss"], s["sv"]) == ("GPS", 13):
+            s["label"] = "NLOS"
+    nlos = check_png(skyplot(records, tmp_path / "nlos.png", title="t"))
+    assert los.shape == nlos.shape
+    # In the polar axes (above the legend, which gains an entry) the cross adds black pixels
+    # and takes none away.
+    top = int(0.75 * los.shape[0])
+    black = lambda img: (img[:top, :, :3].max(axis=-1) < 0.15)  # noqa: E731
+    assert np.sum(black(nlos) & ~black(los)) > 10 and np.sum(black(los) & ~black(nlos)) < 5  # measured 21 and 0
+
+
 def test_position_plot_pngs(tmp_path):
     ref = synthetic_reference()
     records = records_from(ref, 2.0, no_fix={10, 11, 12, 80})
