@@ -133,6 +133,8 @@ def epoch_record(epoch: EpochResult) -> dict:
         "dropped_satellites": epoch.dropped_sky_satellites,
         "sky_visibility": _num(epoch.sky_visibility, 4) if epoch.sky_visibility is not None else None,
         "skymask": [round(float(v), 1) for v in epoch.skymask] if epoch.skymask is not None else None,
+        "skymask_method": epoch.skymask_info["method"],
+        "skymask_status": epoch.skymask_info["status"],
         "skymask_points": int(epoch.skymask_info["points"]),
         "skymask_los_points": int(epoch.skymask_info["los_points"]),
         "skymask_side_points": int(epoch.skymask_info["side_points"]),
