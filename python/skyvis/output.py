@@ -231,6 +231,7 @@ class SummaryWriter:
         self.reasons: Counter = Counter()
         self.fixes: list[tuple] = []
         self.visibility: list[float] = []
+        self.sky_defaults = 0  # estimates on the spline's no-sky default (too few LOS satellites)
         self.skymask_method = "off"
 
     def write(self, epoch: EpochResult) -> None:
@@ -238,6 +239,7 @@ class SummaryWriter:
         self.skymask_method = epoch.skymask_info["method"]
         if epoch.sky_visibility is not None:
             self.visibility.append(epoch.sky_visibility)
+            self.sky_defaults += bool(epoch.skymask_info["sky_default"])
         self.first = self.first or epoch
         self.last = epoch
         self.meas_counts.append(len(epoch.meas))
@@ -271,7 +273,10 @@ class SummaryWriter:
             if self.visibility:
                 v = self.visibility
                 w(f"sky visibility ({self.skymask_method}): mean {100 * sum(v) / len(v):.1f} %, min "
-                  f"{100 * min(v):.1f} %, max {100 * max(v):.1f} % over {len(v)} epochs\n")
+                  f"{100 * min(v):.1f} %, max {100 * max(v):.1f} % over {len(v)} epochs")
+                if self.sky_defaults:
+                    w(f", {self.sky_defaults} of them with too few LOS satellites for a sky outline (90° default)")
+                w("\n")
             w("signals (measurements):\n")
             for (gnss, sig), count in sorted(self.signals.items()):
                 w(f"  {gnss:8s} {sig:7s} {count:8d}\n")

@@ -241,8 +241,11 @@ def test_cli_summary_reports_the_sky_visibility():
     r = run_cli(BUNDLED_LOG, "--format", "summary", "-q")
     assert r.returncode == 0, r.stderr
     line = next(s for s in r.stdout.splitlines() if s.startswith("sky visibility (spline): mean"))
-    vis = [e.sky_visibility for e in replay(BUNDLED_LOG) if e.sky_visibility is not None]  # as the CLI: prescan
+    eps = [e for e in replay(BUNDLED_LOG) if e.sky_visibility is not None]  # as the CLI: prescan
+    vis = [e.sky_visibility for e in eps]
     assert f"mean {100 * sum(vis) / len(vis):.1f} %" in line and f"over {len(vis)} epochs" in line, line
+    defaults = sum(e.skymask_info["sky_default"] for e in eps)
+    assert defaults > 0 and f", {defaults} of them with too few LOS satellites" in line, line
 
 
 def test_skymask_capacity_overflow_is_counted_and_reported():
