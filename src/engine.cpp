@@ -308,9 +308,9 @@ void Engine::emit_pending() {
   stats_.dropped_solve_satellites += result_.solution.dropped_satellites;
   stats_.dropped_skymask_points = skymask_.accumulator().dropped_full();
   stats_.thinned_skymask_points = skymask_.accumulator().thinned_full();
-  stats_.skymask_motion_resets = skymask_.accumulator().motion_resets();
+  stats_.skymask_motion_resets = skymask_.motion_resets();
   stats_.skymask_clock_resets = skymask_.clock_resets();
-  stats_.skymask_time_resets = skymask_.accumulator().time_resets();
+  stats_.skymask_time_resets = skymask_.time_resets();
   if (result_.solution.fix) ++stats_.epochs_with_fix;
   ++stats_.epochs;
   if (sink_ != nullptr) sink_->on_epoch(result_);

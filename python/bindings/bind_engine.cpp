@@ -236,19 +236,23 @@ class PySkyPointSource final : public skymask::SkyPointSource {
   explicit PySkyPointSource(py::function fn) : fn_(std::move(fn)) {}
   void add_points(std::uint16_t week, double tow_s, const double* rx, skymask::Accumulator& into) override {
     py::gil_scoped_acquire gil;
-    if (!error_.empty()) return;
+    if (failed_) return;
     try {
       add(week, tow_s, rx, into);
     } catch (py::error_already_set& e) {
-      error_ = py::str(e.value()).cast<std::string>();  // its message: what() appends the traceback
+      error_ = e.value();  // the exception itself (KeyboardInterrupt too), re-raised after feed()
+      failed_ = true;
     } catch (const std::exception& e) {
-      error_ = e.what();
+      error_ = py::str(e.what());
+      failed_ = true;
     }
   }
-  /// The first failure since the last call ("" when none).
-  std::string take_error() {
-    std::string e;
-    e.swap(error_);
+  /// The first failure since the last call: the exception the callable raised, or a message;
+  /// None when none.
+  py::object take_error() {
+    py::object e = error_;
+    error_ = py::none();
+    failed_ = false;
     return e;
   }
 
@@ -273,7 +277,8 @@ class PySkyPointSource final : public skymask::SkyPointSource {
   }
 
   py::function fn_;
-  std::string error_;
+  py::object error_ = py::none();
+  bool failed_ = false;
 };
 
 py::list to_list(CollectingSink& sink) {

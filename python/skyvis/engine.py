@@ -10,6 +10,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from skyvis import _core
+from skyvis.errors import SkyPointSourceError
 from skyvis.gpstime import format_utc, gps_to_utc
 
 #: numpy dtype of EpochResult.meas (one row per tracked signal).
@@ -161,6 +162,9 @@ class Engine:
             raise ValueError("mode wls-ne excludes NLOS satellites: it needs a classifier (cn0 or svm)")
         if classifier == "none" and skymask not in (None, "off"):
             raise ValueError(f"skymask {skymask} needs LOS/NLOS labels: not with classifier none")
+        if classifier == "none" and (skymask_params or skymask_window_s or skymask_accumulate
+                                     or skymask_label_margin is not None):
+            raise ValueError("skymask settings need LOS/NLOS labels: not with classifier none")
         if skymask is None:
             skymask = "off" if classifier == "none" else "spline"
         if not (np.isfinite(cn0_threshold) and 0.0 <= cn0_threshold <= 100.0):
@@ -228,9 +232,17 @@ class Engine:
         self._sky_source = self._core.set_sky_point_source(fn)
 
     def _check_sky_source(self) -> None:
-        error = self._sky_source.take_error() if self._sky_source is not None else ""
-        if error:
-            raise ValueError(f"sky point source: {error}")
+        """Raises what the side input raised inside feed(): KeyboardInterrupt and the like as
+        they are, errors as SkyPointSourceError (a ValueError) with the cause chained."""
+        error = self._sky_source.take_error() if self._sky_source is not None else None
+        if error is None:
+            return
+        if isinstance(error, BaseException) and not isinstance(error, Exception):
+            raise error
+        if isinstance(error, BaseException):
+            text = str(error) if isinstance(error, ValueError) and str(error) else f"{type(error).__name__}: {error}"
+            raise SkyPointSourceError(f"sky point source: {text.rstrip(': ')}") from error
+        raise SkyPointSourceError(f"sky point source: {error}")
 
     def set_svm_model(self, model: Any) -> None:
         """Install the SVM of ``classifier="svm"``: a model file path or a fitted SVC. Raises

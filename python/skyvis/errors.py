@@ -14,5 +14,9 @@ class ParseError(SkyvisError):
     """Raised by replay(on_error="raise") when the stream holds damaged or undecodable frames."""
 
 
+class SkyPointSourceError(SkyvisError, ValueError):
+    """A side input of the skymask (Engine.set_sky_point_source) failed; the cause is chained."""
+
+
 class SerialLost(SkyvisError):
     """A serial port disappeared and did not come back within the reconnect window."""

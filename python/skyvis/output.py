@@ -159,9 +159,10 @@ class JsonLinesWriter:
 
 
 CSV_EPOCH_FIELDS = ["week", "tow", "time_utc", "fix", "reason", "lat", "lon", "height", "nsat_used", "pdop",
-                    "rx_lat", "rx_lon", "rx_height", "sky_visibility"]
+                    "rx_lat", "rx_lon", "rx_height"]
 CSV_SAT_FIELDS = ["gnss", "sv", "sig", "az", "el", "cn0", "res", "w", "used", "tracked", "ephemeris", "label",
                   "score", "skymask"]
+CSV_TAIL_FIELDS = ["sky_visibility"]  # per epoch, after the row's own fields
 CSV_MEAS_FIELDS = [
     "gnss", "sv", "sig", "freq_id", "pr", "cp", "doppler", "cn0", "lock_s", "pr_std", "cp_std",
     "do_std", "pr_valid", "cp_valid", "half_cyc", "az", "el", "res", "w", "res_norm", "rate_cons", "label",
@@ -180,18 +181,19 @@ class CsvWriter:
         self.rows = rows
         self.fields = CSV_SAT_FIELDS if rows == "sats" else CSV_MEAS_FIELDS
         self.writer = csv.writer(out, lineterminator="\n")
-        self.writer.writerow(CSV_EPOCH_FIELDS + self.fields)
+        # Columns added later go last, so those of existing readers keep their places.
+        self.writer.writerow(CSV_EPOCH_FIELDS + self.fields + CSV_TAIL_FIELDS)
 
     def write(self, epoch: EpochResult) -> None:
         rx = epoch.receiver or {}
         sol = solution_fields(epoch)
         head = [epoch.week, f"{epoch.tow:.7f}", epoch.time_utc or "", int(sol["fix"]), sol["reason"] or "",
                 _blank(sol["lat"]), _blank(sol["lon"]), _blank(sol["height"]), sol["nsat_used"], _blank(sol["pdop"]),
-                rx.get("lat_deg", ""), rx.get("lon_deg", ""), rx.get("height_m", ""),
-                "" if epoch.sky_visibility is None else _num(epoch.sky_visibility, 4)]
+                rx.get("lat_deg", ""), rx.get("lon_deg", ""), rx.get("height_m", "")]
+        tail = ["" if epoch.sky_visibility is None else _num(epoch.sky_visibility, 4)]
         records = satellite_records(epoch) if self.rows == "sats" else measurement_records(epoch)
         for s in records:
-            self.writer.writerow(head + [_blank(s[k]) for k in self.fields])
+            self.writer.writerow(head + [_blank(s[k]) for k in self.fields] + tail)
 
     def close(self) -> None:
         self.out.flush()

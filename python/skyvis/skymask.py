@@ -66,10 +66,11 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     for key, value in given.items():
         kind = type(defaults[key])
         try:  # the core takes the defaults' types (int counts, float angles)
-            out[key] = kind(value)
+            number = float(value) if kind is int else None
+            out[key] = kind(value) if kind is not int else int(number)
         except (TypeError, ValueError, OverflowError):
             raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
-        if kind is int and out[key] != value:  # 2.7 satellites: refused, not truncated
+        if kind is int and out[key] != number:  # 2.7 satellites: refused, not truncated
             raise ValueError(f"{method} parameter {key} must be a whole number, not {value!r}")
     return out
 
@@ -198,7 +199,8 @@ class Accumulator:
 
     def add(self, t_s: float, az_deg: Any, el_deg: Any, los: Any) -> bool:
         """Adds one epoch's points at time ``t_s`` [s]. A time earlier than the last starts the
-        window over (a new recording): then returns True and counts it in :attr:`time_resets`."""
+        window over (a new recording); returns True when that cleared stored points (counted in
+        :attr:`time_resets`)."""
         if not np.isfinite(t_s):
             raise ValueError(f"t_s must be finite, not {t_s!r}")
         az, el, lo = _points(az_deg, el_deg, los)
@@ -207,8 +209,8 @@ class Accumulator:
         return bool(self._acc.time_resets != before)
 
     def update_position(self, xyz_m: Any) -> bool:
-        """Motion detection from a receiver position [m, any Cartesian frame]; True when the
-        window was cleared."""
+        """Motion detection from a receiver position [m, any Cartesian frame]; True when it
+        cleared stored points."""
         x = np.asarray(xyz_m, dtype=np.float64).ravel()
         if x.size != 3:
             raise ValueError("a position has 3 coordinates")
@@ -234,12 +236,12 @@ class Accumulator:
 
     @property
     def motion_resets(self) -> int:
-        """Windows cleared because the receiver moved (:meth:`update_position`)."""
+        """Windows with points cleared because the receiver moved (:meth:`update_position`)."""
         return int(self._acc.motion_resets)
 
     @property
     def time_resets(self) -> int:
-        """Windows cleared because :meth:`add` was given an earlier time than the last."""
+        """Windows with points cleared because :meth:`add` was given an earlier time than the last."""
         return int(self._acc.time_resets)
 
     def estimate(self, method: str = "spline", info: bool = False, **params: Any):

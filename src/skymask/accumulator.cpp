@@ -178,13 +178,14 @@ bool Accumulator::begin_epoch(double t_s) {
   return true;
 }
 
-Status Accumulator::add_point(const SkyPoint& p) {
+Status Accumulator::add_point(const SkyPoint& p, bool* kept) {
   if (!have_time_ || !points_normalised(&p, 1)) return Status::InvalidArgument;
-  insert(p);
+  const bool k = insert(p);
+  if (kept != nullptr) *kept = k;
   return Status::Ok;
 }
 
-void Accumulator::insert(const SkyPoint& p) {
+bool Accumulator::insert(const SkyPoint& p) {
   // Nearest stored point of an earlier epoch within the separation.
   const float sep = params_.min_separation_deg;
   int nearest = -1;
@@ -208,13 +209,10 @@ void Accumulator::insert(const SkyPoint& p) {
       bounds_dirty_ = true;
     }
     age_base_s_[nearest] = now_s_;
-    return;
+    return true;
   }
   if (n_ == kMaxSkymaskPoints) {
-    if (bins_ > 0) {
-      (void)insert_bounded(p);
-      return;
-    }
+    if (bins_ > 0) return insert_bounded(p);
     drop_oldest();
   }
   if (!bounds_dirty_ && bins_ > 0) {  // keep the bounds current for the moment the store is full
@@ -225,12 +223,13 @@ void Accumulator::insert(const SkyPoint& p) {
   age_base_s_[n_] = now_s_;
   ++n_;
   ++stored_;
+  return true;
 }
 
 Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
   if (!std::isfinite(t_s) || !points_normalised(points, n)) return Status::InvalidArgument;
   begin_epoch(t_s);
-  for (std::size_t k = 0; k < n; ++k) insert(points[k]);  // checked above
+  for (std::size_t k = 0; k < n; ++k) (void)insert(points[k]);  // checked above
   return Status::Ok;
 }
 
@@ -249,12 +248,13 @@ bool Accumulator::update_position(const double position_m[3]) {
     return false;
   }
   if (++away_count_ < params_.motion_confirm) return false;
+  const bool cleared = n_ > 0;  // the anchor moves either way; a reset is of stored points
   n_ = before_ = 0;
   bounds_dirty_ = true;
   away_count_ = 0;
   for (int k = 0; k < 3; ++k) anchor_m_[k] = position_m[k];
-  ++motion_resets_;
-  return true;
+  motion_resets_ += cleared;
+  return cleared;
 }
 
 }  // namespace skyvis::skymask

@@ -37,18 +37,22 @@ void SkymaskStage::process(EpochResult& epoch) {
   for (SatelliteRow& s : epoch.sats) s.in_skymask = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
-  const std::uint32_t resets = acc_.motion_resets() + acc_.time_resets() + clock_resets_;
-  if (epoch.clock_reset && acc_.size() > 0) {
-    acc_.clear();
-    ++clock_resets_;
-  }
+  const std::uint32_t moved0 = acc_.motion_resets(), back0 = acc_.time_resets();
+  const bool clock = epoch.clock_reset && acc_.size() > 0;
+  if (clock) acc_.clear();
   if (epoch.solution.fix) (void)acc_.update_position(epoch.solution.ecef_m);
   if (!acc_.begin_epoch(t)) {
     out.status = Status::InvalidArgument;
     return;
   }
-  out.window_reset = config_.accumulate.window_s > 0.0f &&
-                     acc_.motion_resets() + acc_.time_resets() + clock_resets_ != resets;
+  // Without a window every epoch starts afresh anyway: only a window's restart is news.
+  if (config_.accumulate.window_s > 0.0f) {
+    const bool moved = acc_.motion_resets() != moved0, back = acc_.time_resets() != back0;
+    motion_resets_ += moved;
+    clock_resets_ += clock;
+    time_resets_ += back;
+    out.window_reset = moved || clock || back;
+  }
   for (SatelliteRow& s : epoch.sats) {
     if (s.label != static_cast<std::int8_t>(Label::Los) && s.label != static_cast<std::int8_t>(Label::Nlos)) continue;
     if (!std::isfinite(s.azimuth_deg) || !std::isfinite(s.elevation_deg) || s.elevation_deg < 0.0f) continue;
@@ -58,8 +62,9 @@ void SkymaskStage::process(EpochResult& epoch) {
     }
     SkyPoint p{s.azimuth_deg, s.elevation_deg, s.label == static_cast<std::int8_t>(Label::Los)};
     const std::uint32_t stored = acc_.stored();
-    if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p) != Status::Ok) continue;
-    s.in_skymask = 1;
+    bool kept = false;
+    if (normalise_points(&p, 1, &p, 1) != Status::Ok || acc_.add_point(p, &kept) != Status::Ok) continue;
+    s.in_skymask = kept;
     out.epoch_points = static_cast<std::uint16_t>(out.epoch_points + (acc_.stored() - stored));
   }
   if (source_ != nullptr) {

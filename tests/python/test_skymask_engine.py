@@ -13,6 +13,7 @@ import pytest
 
 import skyvis.skymask as sm
 from skyvis.engine import Engine
+from skyvis.errors import SkyPointSourceError
 
 from conftest import BUNDLED_LOG, ROOT, SHARED
 
@@ -87,6 +88,11 @@ def test_a_window_that_starts_anew_says_so():
     resets = [i for i, e in enumerate(second) if e.skymask_info["window_reset"]]
     after = eng.stats()["skymask_window_resets"]
     assert after["time"] == 1 and resets[0] == 0 and len(resets) == 1 + after["motion"] - moved["motion"]
+    # Without a window every epoch starts afresh: no restart is flagged or counted.
+    eng = Engine()
+    eps = eng.feed(data) + eng.flush() + eng.feed(data) + eng.flush()
+    assert not any(e.skymask_info["window_reset"] for e in eps)
+    assert eng.stats()["skymask_window_resets"] == {"motion": 0, "clock": 0, "time": 0}
     # The Python accumulator says it too.
     acc = sm.Accumulator(window_s=60)
     assert not acc.add(10.0, [10.0], [20.0], [True]) and not acc.add(11.0, [20.0], [20.0], [True])
@@ -130,6 +136,8 @@ def test_svm_and_off_and_parameters():
     assert eng.options["skymask"] == "off" and all(e.skymask is None for e in eps)
     with pytest.raises(ValueError, match="needs LOS/NLOS labels"):
         Engine(classifier="none", skymask="spline")
+    with pytest.raises(ValueError, match="settings need LOS/NLOS labels"):
+        Engine(classifier="none", skymask_window_s=60)
     with pytest.raises(ValueError, match="unknown spline parameters"):
         Engine(skymask_params=dict(sigma_deg=3))
     with pytest.raises(ValueError, match="unknown svm parameters"):
@@ -169,6 +177,56 @@ def test_side_input_points_join_the_estimate():
     eng.set_sky_point_source(broken)
     with pytest.raises(ValueError, match="sky point source"):
         eng.feed(BUNDLED_LOG.read_bytes())
+    # Whatever the callable raises comes out of feed(): Ctrl-C as itself, an error without a
+    # message under its type's name (found in review: both were swallowed, the source kept going).
+    for exc, expected in ((KeyboardInterrupt, KeyboardInterrupt), (RuntimeError(), SkyPointSourceError)):
+        calls = []
+
+        def failing(week, tow, rx, exc=exc):
+            calls.append(tow)
+            if len(calls) == 3:
+                raise exc
+            return None
+
+        eng = Engine()
+        eng.set_sky_point_source(failing)
+        with pytest.raises(expected) as info:
+            eng.feed(BUNDLED_LOG.read_bytes())
+        assert len(calls) == 3  # not called again after it failed
+        if expected is SkyPointSourceError:
+            assert str(info.value) == "sky point source: RuntimeError" and isinstance(info.value, ValueError)
+
+
+def test_a_satellite_a_full_store_does_not_keep_is_not_flagged():
+    # A side input that fills the store with the tightest possible bounds of every 3° bin (LOS
+    # at 2°, NLOS at 88°) and 80 more points: the satellites that bound nothing are not kept, so
+    # they must not be flagged as in the skymask (found in review).
+    def bounds(week, tow, rx):
+        az = np.r_[np.arange(120) * 3 + 1.5, np.arange(120) * 3 + 1.5, np.linspace(0.5, 359.5, 80)]
+        el = np.r_[np.full(120, 2.0), np.full(120, 88.0), np.full(80, 45.0)]
+        return az, el, np.r_[np.ones(120, bool), np.zeros(120, bool), np.ones(80, bool)]
+
+    eng = Engine(skymask_window_s=900)
+    eng.set_sky_point_source(bounds)
+    eps = eng.feed(BUNDLED_LOG.read_bytes()) + eng.flush()
+    labelled = [e for e in eps if len(labelled_points(e)[0])]
+    assert labelled and eng.stats()["thinned_skymask_points"] > 0
+    src_az, src_el, src_los = bounds(0, 0, None)
+    taken = offered_n = 0
+    for e in labelled[:1]:  # the store holds the side input's points only (later, kept satellites too)
+        assert e.skymask_info["points"] == sm._core.MAX_SKYMASK_POINTS
+        s = e.sats
+        offered = (s["label"] >= 0) & np.isfinite(s["elevation_deg"]) & ~(np.abs(s["nlos_score"]) < 5.0)
+        for row, flagged in zip(s[offered], s["in_skymask"][offered]):
+            los = row["label"] == 0
+            tighter = row["elevation_deg"] < 2.0 if los else row["elevation_deg"] > 88.0
+            daz = np.abs((src_az - row["azimuth_deg"] + 180.0) % 360.0 - 180.0) * np.cos(np.radians(row["elevation_deg"]))
+            # within 1° of a stored point: refreshes it (same label) or replaces it (the other)
+            on_stored = np.any(np.hypot(daz, src_el - row["elevation_deg"]) <= 1.0)
+            assert bool(flagged) == bool(tighter or on_stored), (e.tow, row)
+            taken += bool(flagged)
+            offered_n += 1
+    assert taken < offered_n  # some were turned away
 
 
 def run_cli(*args):
@@ -215,7 +273,7 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
 
 def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
     truth = tmp_path / "t.truth.jsonl"
-    truth.write_text(json.dumps({"week": 2414, "tow": 0.0, "ecef": [0.0, 0.0, 0.0], "skymask": [20.0] * 360}) + "\n")
+    truth.write_text(json.dumps({"skymask": [20.0] * 360}) + "\n\n")  # the skyplot needs only the mask
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
     assert r.returncode == 0, r.stderr
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plain", "-q", "-o", tmp_path / "plain.jsonl")

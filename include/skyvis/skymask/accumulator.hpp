@@ -59,11 +59,13 @@ class Accumulator {
   [[nodiscard]] Status add(double t_s, const SkyPoint* points, std::size_t n);
 
   /// The same in steps: begin_epoch(t) ages the window (false for a non-finite time), then
-  /// add_point() per point (InvalidArgument when not normalised).
+  /// add_point() per point (InvalidArgument when not normalised). `kept`: whether the point is
+  /// in the store now (stored, or refreshing the stored one it lies on); false when a full store
+  /// keeps better bounds of its bin instead.
   bool begin_epoch(double t_s);
-  [[nodiscard]] Status add_point(const SkyPoint& p);
+  [[nodiscard]] Status add_point(const SkyPoint& p, bool* kept = nullptr);
 
-  /// Motion detection from a receiver position [m]; true when it cleared the window.
+  /// Motion detection from a receiver position [m]; true when it cleared stored points.
   bool update_position(const double position_m[3]);
 
   const SkyPoint* points() const { return points_; }
@@ -73,13 +75,14 @@ class Accumulator {
   std::uint32_t thinned_full() const { return thinned_full_; }
   /// New points stored so far (appended or in a bound's place; not refreshes or thinned ones).
   std::uint32_t stored() const { return stored_; }
+  /// Windows with points cleared because the receiver moved.
   std::uint32_t motion_resets() const { return motion_resets_; }
-  /// Windows cleared because an epoch's time was earlier than the newest point's.
+  /// Windows with points cleared because an epoch's time was earlier than the newest point's.
   std::uint32_t time_resets() const { return time_resets_; }
 
  private:
   void expire(double t_s);
-  void insert(const SkyPoint& p);  ///< add_point without the checks
+  bool insert(const SkyPoint& p);  ///< add_point without the checks; true when kept
   void erase(std::size_t i);
   void remove(std::size_t i);  ///< erase that keeps earlier epochs' points in front
   void drop_oldest();

@@ -65,8 +65,12 @@ class SkymaskStage {
   /// Forgets the accumulated window (clock reset, new recording).
   void reset() { acc_.clear(); }
   const Accumulator& accumulator() const { return acc_; }
-  /// Windows cleared because the receiver clock was reset (EpochResult::clock_reset).
+  /// Accumulation windows restarted (SkymaskOutput::window_reset), by cause: the receiver moved,
+  /// its clock was reset (EpochResult::clock_reset), time went back. Never counted without a
+  /// window.
+  std::uint32_t motion_resets() const { return motion_resets_; }
   std::uint32_t clock_resets() const { return clock_resets_; }
+  std::uint32_t time_resets() const { return time_resets_; }
 
   /// Runs after the satellite labels; writes epoch.skymask.
   void process(EpochResult& epoch);
@@ -77,7 +81,7 @@ class SkymaskStage {
   SplineEstimator spline_;
   SvmEstimator* svm_ = nullptr;
   SkyPointSource* source_ = nullptr;
-  std::uint32_t clock_resets_ = 0;
+  std::uint32_t motion_resets_ = 0, clock_resets_ = 0, time_resets_ = 0;
 };
 
 }  // namespace skyvis::skymask

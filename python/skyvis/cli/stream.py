@@ -194,12 +194,13 @@ def _skymask_params(specs: list[str]) -> dict:
     return out
 
 
-def _read_truth(path: str):
-    """The simulator truth file: every epoch's true skymask and position (skyvis.sim.truth)."""
+def _read_truth(path: str, timed: bool):
+    """The simulator truth file: every epoch's true skymask, and with `timed` its time and
+    position too (skyvis.sim.truth; --tle needs them, the skyplot only the first mask)."""
     from skyvis.sim.truth import SimTruth
 
     try:
-        return SimTruth(path)
+        return SimTruth(path, timed=timed)
     except OSError as exc:
         raise SkyvisError(f"cannot read truth {path}: {exc.strerror or exc}") from None
     except ValueError as exc:
@@ -428,7 +429,7 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
-    truth = _read_truth(args.truth) if args.truth else None
+    truth = _read_truth(args.truth, timed=bool(args.tle)) if args.truth else None
     true_skymask = truth.first_mask if truth is not None else None  # the skyplot's: the first epoch's
     if args.tle:
         engine.set_sky_point_source(_leo_source(args, truth))
@@ -459,8 +460,6 @@ def run(args: argparse.Namespace) -> int:
         except SerialLost as exc:
             _error(str(exc))
             code = EXIT_LOST
-        except ValueError as exc:  # a side input that cannot go on (the LEO source's checks)
-            raise SkyvisError(str(exc)) from None
         except KeyboardInterrupt:
             for epoch in engine.flush():
                 output.write(epoch)

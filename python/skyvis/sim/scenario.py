@@ -17,6 +17,8 @@ file. Every error is a ScenarioError with one line that names the key.
     systems = "GEC"
     seed = 1
     tle = ["../shared/data/tle/celestrak_2024-07-16/iridium-next.txt"]  # optional LEO truth
+    tle_time = "2024-07-16T12:00:00Z"  # UTC of the LEO sky at the start; needed when the sets
+                              # are more than 30 days from the scenario's own time
 
     [city]                    # either a model ...
     geopackage = "buildings.gpkg"

@@ -22,26 +22,32 @@ MAX_OFFSET_M = 1000.0
 
 class SimTruth:
     """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
-    for a file that is not one (with the line)."""
+    for a file that is not one (with the line). ``timed=False`` needs only each record's
+    ``skymask`` (the skyplot's first mask), and then :meth:`mask_at` is not available."""
 
-    def __init__(self, path: Union[str, Path]) -> None:
+    def __init__(self, path: Union[str, Path], timed: bool = True) -> None:
         self.path = str(path)
+        self.timed = timed
+        self.leo_time_s: Optional[float] = None
         times, ecef, index, masks = [], [], [], []
         seen: dict = {}
         with open(path, encoding="utf-8") as f:
             for n, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
                 try:
                     rec = json.loads(line)
                     mask = tuple(float(v) for v in rec["skymask"])
                     if len(mask) != 360 or not all(np.isfinite(mask)):
                         raise ValueError(f"skymask has {len(mask)} values, not 360 finite ones")
-                    t = float(rec["week"]) * WEEK_S + float(rec["tow"])
-                    xyz = [float(v) for v in rec["ecef"]]
-                    if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
-                        raise ValueError("time or position is not finite")
-                    if n == 1:
-                        self.leo_time_s: Optional[float] = (float(rec["leo_time_s"]) if rec.get("leo_time_s")
-                                                            is not None else None)
+                    t, xyz = np.nan, [np.nan] * 3
+                    if timed:
+                        t = float(rec["week"]) * WEEK_S + float(rec["tow"])
+                        xyz = [float(v) for v in rec["ecef"]]
+                        if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
+                            raise ValueError("time or position is not finite")
+                    if not times and rec.get("leo_time_s") is not None:
+                        self.leo_time_s = float(rec["leo_time_s"])
                 except (ValueError, KeyError, TypeError) as exc:
                     raise ValueError(f"{path}:{n}: not a simulator truth record ({exc})") from None
                 if mask not in seen:  # a static receiver has one mask: keep each once
@@ -63,6 +69,8 @@ class SimTruth:
 
     def epoch(self, week: int, tow: float) -> int:
         """Row of the truth epoch at this time; ValueError when the file has none there."""
+        if not self.timed:
+            raise ValueError(f"{self.path} was read without its times")
         t = week * WEEK_S + tow
         i = int(np.argmin(np.abs(self.times_s - t)))
         if abs(self.times_s[i] - t) > MATCH_S:
