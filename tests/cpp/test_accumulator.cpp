@@ -55,3 +55,38 @@ TEST_CASE("boundary_bins_need_at_least_two_degrees") {
   p.boundary_bin_deg = 0.0f;
   CHECK(acc.configure(p) == Status::Ok);
 }
+
+TEST_CASE("add_point_says_whether_a_full_store_kept_the_point") {
+  // 3° bins: fill the store with each bin's tightest bounds (LOS at 1°, NLOS at 89°) and
+  // filler points, then offer a point that bounds nothing and one that is tighter.
+  Accumulator acc = make(900.0f);
+  REQUIRE(acc.begin_epoch(0.0));
+  std::size_t n = 0;
+  for (int b = 0; b < 120 && n < skyvis::kMaxSkymaskPoints; ++b, n += 2) {
+    REQUIRE(acc.add_point(SkyPoint{3.0f * static_cast<float>(b) + 1.5f, 1.0f, true}) == Status::Ok);
+    REQUIRE(acc.add_point(SkyPoint{3.0f * static_cast<float>(b) + 1.5f, 89.0f, false}) == Status::Ok);
+  }
+  for (float az = 0.7f; n < skyvis::kMaxSkymaskPoints; az += 4.5f, ++n)
+    REQUIRE(acc.add_point(SkyPoint{az, 45.0f, true}) == Status::Ok);
+  REQUIRE(acc.size() == skyvis::kMaxSkymaskPoints);
+  REQUIRE(acc.begin_epoch(1.0));
+  bool kept = true;
+  REQUIRE(acc.add_point(SkyPoint{100.0f, 30.0f, true}, &kept) == Status::Ok);  // above the bin's 1° LOS
+  CHECK_FALSE(kept);
+  REQUIRE(acc.add_point(SkyPoint{100.0f, 0.5f, true}, &kept) == Status::Ok);  // below it: the new bound
+  CHECK(kept);
+}
+
+TEST_CASE("a_move_with_nothing_stored_is_no_reset") {
+  Accumulator acc = make(900.0f);  // motion_confirm 1
+  const double origin[3] = {0, 0, 0}, moved[3] = {100, 0, 0};
+  (void)acc.update_position(origin);
+  CHECK_FALSE(acc.update_position(moved));  // the anchor follows, but there was nothing to clear
+  CHECK(acc.motion_resets() == 0);
+  REQUIRE(acc.begin_epoch(0.0));
+  REQUIRE(acc.add_point(SkyPoint{10.0f, 30.0f, true}) == Status::Ok);
+  const double back[3] = {0, 0, 0};
+  CHECK(acc.update_position(back));
+  CHECK(acc.motion_resets() == 1);
+  CHECK(acc.size() == 0);
+}
