@@ -64,6 +64,11 @@ target_include_directories(skyvis_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(skyvis_core PUBLIC Eigen3::Eigen)
+# Capacity overrides of config.hpp (e.g. SKYVIS_MAX_MEASUREMENTS=32), PUBLIC: the installed
+# package passes them on, so a consumer compiles with the values the library was built with
+# (a mismatch fails to link: config.hpp, Capacities).
+set(SKYVIS_CAPACITIES "" CACHE STRING "config.hpp overrides, a ;-list of NAME=VALUE")
+target_compile_definitions(skyvis_core PUBLIC ${SKYVIS_CAPACITIES})
 target_compile_features(skyvis_core PUBLIC cxx_std_17)
 # The core is exception-free by design (Status codes), so it builds the same for firmware.
 target_compile_options(skyvis_core PRIVATE ${SKYVIS_WARNINGS} -fno-exceptions)

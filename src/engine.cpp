@@ -92,10 +92,12 @@ double tow_difference_s(double a, double b) {
 
 }  // namespace
 
-Engine::Engine(const EngineConfig& config) : config_(config), position_(config.position) {
+Engine::Engine(const EngineConfig& config, Capacities) : config_(config) {
+  // A stage that refuses its settings keeps its defaults, and status() says so.
+  const Status position = position_.configure(config.position);
   classify_.configure(config.classify);
-  // Invalid accumulator parameters keep the defaults; bindings and tools validate first.
-  (void)set_skymask_config(config.skymask);
+  const Status skymask = set_skymask_config(config.skymask);
+  init_status_ = position == Status::Ok && skymask == Status::Ok ? Status::Ok : Status::InvalidArgument;
 }
 
 Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {
@@ -113,19 +115,23 @@ void Engine::set_classify_config(const classify::ClassifyConfig& config) {
   (void)set_skymask_config(skymask_requested_);  // valid before, so valid now
 }
 
-void Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {
+Status Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {
+  if (sink_ != nullptr) return Status::InvalidArgument;  // from inside a sink: result_ is in use
   sink_ = &sink;
   framer_.feed(data, n, *this);
   stats_.framer = framer_.stats();
   sink_ = nullptr;
+  return Status::Ok;
 }
 
-void Engine::flush(EpochSink& sink) {
+Status Engine::flush(EpochSink& sink) {
+  if (sink_ != nullptr) return Status::InvalidArgument;
   sink_ = &sink;
   framer_.finish(*this);
   stats_.framer = framer_.stats();
   if (pending_) emit_pending();
   sink_ = nullptr;
+  return Status::Ok;
 }
 
 void Engine::count_message(std::uint8_t msg_class, std::uint8_t msg_id) {
@@ -288,7 +294,7 @@ void Engine::attach_receiver_fix() {
 
 Status Engine::process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
                                     EpochSink& sink) {
-  if (!(tow_s >= 0.0 && tow_s <= kSecondsPerWeek)) return Status::InvalidArgument;
+  if (!(tow_s >= 0.0 && tow_s <= kSecondsPerWeek) || sink_ != nullptr) return Status::InvalidArgument;
   sink_ = &sink;
   if (pending_) emit_pending();
   begin_epoch(week, tow_s);
@@ -308,6 +314,7 @@ void Engine::emit_pending() {
   stats_.dropped_solve_satellites += result_.solution.dropped_satellites;
   stats_.dropped_skymask_points = skymask_.accumulator().dropped_full();
   stats_.thinned_skymask_points = skymask_.accumulator().thinned_full();
+  stats_.framer = framer_.stats();  // current for a sink that reads the counters per epoch
   stats_.skymask_motion_resets = skymask_.motion_resets();
   stats_.skymask_clock_resets = skymask_.clock_resets();
   stats_.skymask_time_resets = skymask_.time_resets();
@@ -320,6 +327,9 @@ void Engine::process_epoch() {
   position_.process(ephemerides_, result_);  // first fix: residuals and az/el for the features
   if (result_.clock_reset) classify_.reset();
   classify_.classify(result_);
+  result_.classify_status = classify_.config().method == classify::Method::Svm && !classify_.has_svm_model()
+                                ? Status::InvalidArgument
+                                : Status::Ok;
   const solve::PositionConfig& pc = position_.config();
   if (pc.mode == SolverMode::WlsNe && classify_.config().method != classify::Method::None &&
       result_.solution.fix) {

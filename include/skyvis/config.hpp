@@ -180,4 +180,17 @@ static_assert(kMaxGpsSats <= 63 && kMaxGalileoSats <= 63 && kMaxBeidouSats <= 63
 static_assert(kMaxSvmPoints >= 2 && kMaxSupportVectors >= 1 && kMaxSvmFeatures >= 1,
               "an SVM needs two training points, one support vector and one feature");
 
+/// Every capacity above as one type. The Engine's constructor takes it (engine.hpp), so code
+/// compiled with other SKYVIS_MAX_* values than the library it links fails to link ("undefined
+/// reference to skyvis::Engine::Engine(…, CapacitiesTag<…>)") instead of running with another
+/// layout of the same classes. Build both with the same values (CMake: SKYVIS_CAPACITIES, which
+/// the installed package passes on to its consumers).
+template <std::size_t...>
+struct CapacitiesTag {};
+using Capacities =
+    CapacitiesTag<kMaxUbxPayload, kMaxMeasurements, kMaxNavSatSvs, kMaxSfrbxWords, kMaxMonVerExtensions,
+                  kMaxMessageTypes, kMaxGpsSats, kMaxQzssSats, kMaxGalileoSats, kMaxBeidouSats, kMaxGlonassSats,
+                  kEphSetsPerSat, kMaxClockSystems, kMaxSkySatellites, kMaxSolveSatellites, kMaxSvmPoints,
+                  kMaxSvmFeatures, kMaxSupportVectors, kMaxCn0Thresholds, kMaxSkymaskPoints>;
+
 }  // namespace skyvis

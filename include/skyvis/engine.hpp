@@ -46,19 +46,36 @@ struct EngineConfig {
   skymask::SkymaskConfig skymask;
 };
 
-class Engine : private ubx::FrameHandler {
+/// Not thread-safe, not re-entrant: one caller at a time, and never from inside its own sink
+/// (a feed(), flush() or process_measurements() called from on_epoch() returns InvalidArgument
+/// and does nothing). The EpochResult an EpochSink receives, sky_view(), mon_ver() and
+/// ephemerides() are the engine's own memory: valid until the next feed(), flush() or
+/// process_measurements(); copy what must outlive that. feed() needs the stack of the deepest
+/// stage (~14 KiB with the spline skymask; README, firmware footprint).
+class Engine final : private ubx::FrameHandler {
  public:
-  explicit Engine(const EngineConfig& config = EngineConfig{});
+  /// Settings the stages refuse keep that stage's defaults; status() says whether all were taken.
+  explicit Engine(const EngineConfig& config = EngineConfig{}) : Engine(config, Capacities{}) {}
+  /// The stages point into the engine's own members: never copied or moved.
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
 
-  /// Scans `n` bytes; calls sink.on_epoch() for every epoch they complete.
-  void feed(const std::uint8_t* data, std::size_t n, EpochSink& sink);
-  /// End of stream: finishes the framer and emits the pending epoch, if any.
-  void flush(EpochSink& sink);
+  /// Ok when the constructor took every setting it was given; InvalidArgument when a stage
+  /// refused its part (positioning or skymask settings, which then keep their defaults).
+  Status status() const { return init_status_; }
+
+  /// Scans `n` bytes; calls sink.on_epoch() for every epoch they complete. InvalidArgument
+  /// (nothing read) when called from inside a sink.
+  Status feed(const std::uint8_t* data, std::size_t n, EpochSink& sink);
+  /// End of stream: finishes the framer and emits the pending epoch, if any. InvalidArgument
+  /// when called from inside a sink.
+  Status flush(EpochSink& sink);
 
   /// Runs one epoch of measurements that did not come as UBX (e.g. RINEX observations) through
   /// the same stages and emits it; a pending UBX epoch is emitted first. Rows beyond
   /// kMaxMeasurements are counted as dropped. `week`/`tow_s`: receiver time tag, GPS time;
-  /// InvalidArgument (and nothing emitted) for a tow_s outside [0, 604800] s.
+  /// InvalidArgument (and nothing emitted) for a tow_s outside [0, 604800] s or a call from
+  /// inside a sink.
   Status process_measurements(std::uint16_t week, double tow_s, Span<const Measurement> meas,
                               EpochSink& sink);
 
@@ -75,7 +92,8 @@ class Engine : private ubx::FrameHandler {
   /// solver settings solve_position() would refuse (solve::config_valid).
   [[nodiscard]] Status set_position_config(const solve::PositionConfig& config) { return position_.configure(config); }
   const solve::PositionConfig& position_config() const { return position_.config(); }
-  /// Changes the classification settings between epochs.
+  /// Changes the classification settings between epochs. Method::Svm needs set_svm_model():
+  /// without a model every label is Unknown and EpochResult::classify_status InvalidArgument.
   /// A NaN skymask label margin follows the new classifier.
   void set_classify_config(const classify::ClassifyConfig& config);
   const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
@@ -99,6 +117,7 @@ class Engine : private ubx::FrameHandler {
   void set_subframe_sink(SubframeSink* sink) { subframe_sink_ = sink; }
 
  private:
+  Engine(const EngineConfig& config, Capacities);  // defined with the library's capacities
   void on_frame(const ubx::Frame& frame) override;
   void count_message(std::uint8_t msg_class, std::uint8_t msg_id);
   /// Resets result_ for a new epoch at (week, tow) and marks it pending.
@@ -114,7 +133,8 @@ class Engine : private ubx::FrameHandler {
   EngineConfig config_;
   ubx::Framer framer_;
   EngineStats stats_;
-  EpochSink* sink_ = nullptr;  ///< valid only inside feed()/flush()
+  EpochSink* sink_ = nullptr;  ///< valid only inside feed()/flush(); non-null: busy
+  Status init_status_ = Status::Ok;
   SubframeSink* subframe_sink_ = nullptr;
   nav::EphemerisStore ephemerides_;
   nav::NavDecoder nav_decoder_{ephemerides_};

@@ -12,6 +12,7 @@
 #include "skyvis/fixed_vector.hpp"
 #include "skyvis/skymask/skymask_output.hpp"
 #include "skyvis/solution.hpp"
+#include "skyvis/status.hpp"
 #include "skyvis/ubx/messages.hpp"
 
 namespace skyvis {
@@ -36,10 +37,12 @@ struct Measurement {
   float azimuth_deg = kUnset;    ///< from the satellite-state stage
   float elevation_deg = kUnset;
   float residual_m = kUnset;     ///< pseudorange residual of the solution
-  float weight = kUnset;         ///< weight in the solution
+  float weight = kUnset;         ///< weight in the solution, 1/σ² [1/m²] (solve/wls.hpp)
   float residual_norm = kUnset;  ///< LOS/NLOS feature (classify/features.hpp)
   float pr_rate_consistency_m_s = kUnset;  ///< LOS/NLOS feature (classify/features.hpp)
-  float nlos_score = kUnset;     ///< classifier score of the satellite, > 0 means NLOS
+  /// Classifier score of the satellite, > 0 means NLOS: the C/N0 rule's threshold − C/N0 [dB],
+  /// or the SVM's decision value.
+  float nlos_score = kUnset;
   std::uint8_t gnss_id = 0;      ///< ubx::GnssId
   std::uint8_t sv_id = 0;
   std::uint8_t sig_id = 0;
@@ -61,8 +64,8 @@ struct SatelliteRow {
   float elevation_deg = kUnset;
   float cn0_dbhz = kUnset;       ///< of the primary signal; NaN when not tracked
   float residual_m = kUnset;     ///< of the primary signal in the solution
-  float weight = kUnset;
-  float nlos_score = kUnset;     ///< classifier score, > 0 means NLOS (NaN when not classified)
+  float weight = kUnset;         ///< of the primary signal, 1/σ² [1/m²]
+  float nlos_score = kUnset;     ///< as Measurement::nlos_score (NaN when not classified)
   std::int16_t meas_index = -1;  ///< row of the primary signal in EpochResult::meas, or -1
   std::uint8_t gnss_id = 0;
   std::uint8_t sv_id = 0;
@@ -109,6 +112,9 @@ struct EpochResult {
   Solution solution;          ///< skyvis' own fix (positioning stage)
   FixedVector<SatelliteRow, kMaxSkySatellites> sats;
   std::uint16_t dropped_sky_satellites = 0;  ///< satellites over kMaxSkySatellites this epoch
+  /// Stage 3: InvalidArgument when the classifier cannot label (Method::Svm with no model
+  /// installed: every label Unknown), else Ok.
+  Status classify_status = Status::Ok;
   skymask::SkymaskOutput skymask;  ///< stage 5 (skymask/skymask_stage.hpp)
   /// NAV-SAT of this epoch (the engine's own message, valid during on_epoch: copy it to keep
   /// it), or nullptr. A pointer, not a copy, saves the image 2 KB.

@@ -289,6 +289,9 @@ py::list to_list(CollectingSink& sink) {
 
 }  // namespace
 
+/// The engine's answer to a call from inside its own epoch processing (a side input's callback).
+constexpr const char* kBusy = "the engine is busy with an epoch: not from inside its side-input callback";
+
 void bind_engine(py::module_& m) {
   py::class_<skymask::SvmEstimator>(m, "SkymaskSvmScratch").def(py::init<>());
   py::class_<PySkyPointSource>(m, "SkyPointSource").def("take_error", &PySkyPointSource::take_error);
@@ -383,9 +386,10 @@ void bind_engine(py::module_& m) {
           "process_measurements",
           [](Engine& self, std::uint16_t week, double tow, py::array_t<Measurement, py::array::c_style> rows) {
             CollectingSink sink;
+            if (!(tow >= 0.0 && tow <= 604800.0)) throw py::value_error("tow must be a time of week in [0, 604800] s");
             if (self.process_measurements(week, tow, Span<const Measurement>(rows.data(), static_cast<std::size_t>(rows.size())),
                                           sink) != Status::Ok)
-              throw py::value_error("tow must be a time of week in [0, 604800] s");
+              throw py::value_error(kBusy);
             return to_list(sink);
           },
           py::arg("week"), py::arg("tow"), py::arg("meas"),
@@ -463,11 +467,13 @@ void bind_engine(py::module_& m) {
           [](Engine& self, py::buffer data) {
             const py::buffer_info info = data.request();
             CollectingSink sink;
+            Status st;
             {
               py::gil_scoped_release release;
-              self.feed(static_cast<const std::uint8_t*>(info.ptr),
-                        static_cast<std::size_t>(info.size * info.itemsize), sink);
+              st = self.feed(static_cast<const std::uint8_t*>(info.ptr),
+                             static_cast<std::size_t>(info.size * info.itemsize), sink);
             }
+            if (st != Status::Ok) throw py::value_error(kBusy);
             return to_list(sink);
           },
           py::arg("data"), "Feed bytes; returns the epochs they complete (list of dicts).")
@@ -475,7 +481,7 @@ void bind_engine(py::module_& m) {
           "flush",
           [](Engine& self) {
             CollectingSink sink;
-            self.flush(sink);
+            if (self.flush(sink) != Status::Ok) throw py::value_error(kBusy);
             return to_list(sink);
           },
           "End of stream: returns the pending epoch, if any.")

@@ -3,6 +3,7 @@
 #include "skyvis/skymask/skymask_stage.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "skyvis/epoch_result.hpp"
 
@@ -18,8 +19,11 @@ const char* method_name(Method m) {
 }
 
 Status SkymaskStage::configure(const SkymaskConfig& config) {
-  // Accumulator::configure checks before it changes anything.
+  // Everything is checked before anything changes; Accumulator::configure checks first.
   if (config.label_margin < 0.0f) return Status::InvalidArgument;  // NaN passes: no margin
+  if (config.method != Method::Off && config.method != Method::Spline && config.method != Method::Svm)
+    return Status::InvalidArgument;
+  if (!SplineEstimator::valid(config.spline) || !SvmEstimator::params_valid(config.svm)) return Status::InvalidArgument;
   if (acc_.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
   const bool window_changed = config.accumulate.window_s != config_.accumulate.window_s;
   config_ = config;
@@ -34,6 +38,9 @@ void SkymaskStage::process(EpochResult& epoch) {
   out.status = Status::Ok;
   out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = 0;
   out.sky_default = out.window_reset = false;
+  // Until an estimate fills them: NaN, never the previous epoch's sky.
+  out.sky_visibility = std::numeric_limits<float>::quiet_NaN();
+  for (float& v : out.mask_deg) v = std::numeric_limits<float>::quiet_NaN();
   for (SatelliteRow& s : epoch.sats) s.in_skymask = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;

@@ -207,6 +207,13 @@ SplineParams SplineEstimator::effective_params(const SplineParams& params, std::
   return p;
 }
 
+bool SplineEstimator::valid(const SplineParams& params) {
+  // The parameters as given and as dense point sets and full coverage turn them.
+  const std::size_t dense = params.dense_points > 0 ? static_cast<std::size_t>(params.dense_points) : 0;
+  return params_valid(params) && params_valid(effective_params(params, 0, 1.0f)) &&
+         (dense == 0 || params_valid(effective_params(params, dense, 1.0f)));
+}
+
 Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const SplineParams& given, float* out,
                                  SplineInfo* info_out) {
   SplineInfo info;

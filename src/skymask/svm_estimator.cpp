@@ -68,13 +68,17 @@ float crossing_boundary(const float* r) {
 
 }  // namespace
 
+bool SvmEstimator::params_valid(const SvmSkymaskParams& params) {
+  return params.sigma_deg >= 0.0f && params.C > 0.0f && params.anchor_step_deg >= 0.0f &&
+         !(params.anchor_step_deg > 0.0f && params.anchor_step_deg < 1.0f) && params.anchor_step_deg <= 360.0f &&
+         params.p_min >= 0.0f && params.p_min <= 1.0f &&
+         (params.readout == SvmReadout::Crossing || params.readout == SvmReadout::PBand);  // NaN fails each
+}
+
 Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
                               SvmSkymaskInfo* info_out) {
   SvmSkymaskInfo info;
-  if (out == nullptr || !(params.sigma_deg >= 0.0f) || !(params.C > 0.0f) || !(params.anchor_step_deg >= 0.0f) ||
-      (params.anchor_step_deg > 0.0f && params.anchor_step_deg < 1.0f) || params.anchor_step_deg > 360.0f || !(params.p_min >= 0.0f && params.p_min <= 1.0f) ||
-      (params.readout != SvmReadout::Crossing && params.readout != SvmReadout::PBand))
-    return Status::InvalidArgument;
+  if (out == nullptr || !params_valid(params)) return Status::InvalidArgument;
   if (!points_normalised(points, n)) return Status::InvalidArgument;
   const float n_points = static_cast<float>(n > 0 ? n : 1);
   const float anchor_step = params.anchor_step_deg > 0.0f ? params.anchor_step_deg : (n < 150 ? 15.0f : 30.0f);

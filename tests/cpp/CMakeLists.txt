@@ -49,6 +49,16 @@ target_link_libraries(test_capacity PRIVATE skyvis_core_tiny doctest::doctest)
 target_compile_definitions(test_capacity PRIVATE ${SKYVIS_TEST_DEFS})
 add_test(NAME test_capacity COMMAND test_capacity)
 
+# Code compiled with other capacities than the library must not link (config.hpp, Capacities):
+# built on demand by the test, which passes when the linker names the missing constructor.
+add_executable(abi_mismatch_probe EXCLUDE_FROM_ALL abi_mismatch_probe.cpp)
+target_link_libraries(abi_mismatch_probe PRIVATE skyvis_core)
+target_compile_definitions(abi_mismatch_probe PRIVATE SKYVIS_MAX_MEASUREMENTS=32)
+add_test(NAME test_capacity_mismatch_fails_to_link
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target abi_mismatch_probe)
+set_tests_properties(test_capacity_mismatch_fails_to_link PROPERTIES
+  PASS_REGULAR_EXPRESSION "undefined reference to [^\n]*Engine::Engine[^\n]*CapacitiesTag")
+
 # find_package(skyvis) from a separate consumer project against a fresh install of this build.
 add_test(NAME test_consumer_find_package
   COMMAND ${CMAKE_COMMAND}

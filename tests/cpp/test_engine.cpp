@@ -197,3 +197,78 @@ TEST_CASE("an_epoch_never_carries_another_epochs_nav_sat") {
   CHECK(sink.itow[1] == 101000);
   CHECK(sink.itow[2] == -1);  // its own NAV-SAT never came
 }
+
+TEST_CASE("the_engine_refuses_reentry_and_says_what_it_refused") {
+  // Found by a firmware integrator's review: a sink that fed the engine lost 43 epochs
+  // silently, and a constructor given bad settings kept defaults without saying so.
+  Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  struct Reenter final : skyvis::EpochSink {
+    skyvis::Engine* engine = nullptr;
+    int epochs = 0, refused = 0;
+    void on_epoch(const skyvis::EpochResult&) override {
+      ++epochs;
+      const std::uint8_t byte = 0xB5;
+      Reenter inner;
+      refused += engine->feed(&byte, 1, inner) == skyvis::Status::InvalidArgument;
+      refused += engine->flush(inner) == skyvis::Status::InvalidArgument;
+      refused += engine->process_measurements(2414, 1.0, {}, inner) == skyvis::Status::InvalidArgument;
+      CHECK(inner.epochs == 0);
+    }
+  };
+  auto engine = std::make_unique<skyvis::Engine>();
+  CHECK(engine->status() == skyvis::Status::Ok);
+  Reenter sink;
+  sink.engine = engine.get();
+  CHECK(engine->feed(d.data(), d.size(), sink) == skyvis::Status::Ok);
+  CHECK(engine->flush(sink) == skyvis::Status::Ok);
+  CHECK(sink.epochs == 75);
+  CHECK(engine->stats().epochs == 75);
+  CHECK(sink.refused == 3 * 75);
+
+  skyvis::EngineConfig bad;
+  bad.skymask.accumulate.window_s = -5.0f;
+  bad.position.solver.max_iterations = 0;
+  auto refused = std::make_unique<skyvis::Engine>(bad);
+  CHECK(refused->status() == skyvis::Status::InvalidArgument);
+  skyvis::skymask::SkymaskConfig wrong;
+  wrong.spline.window_deg = 0.0f;
+  CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
+  wrong = skyvis::skymask::SkymaskConfig{};
+  wrong.spline.dense_p = 2.0;  // only used from dense_points points on: refused all the same
+  CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
+  wrong = skyvis::skymask::SkymaskConfig{};
+  wrong.svm.C = 0.0f;
+  CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
+}
+
+TEST_CASE("an_epoch_without_an_estimate_has_no_skymask_values") {
+  // Found in review: an epoch without labelled satellites kept the previous epoch's mask and
+  // visibility; an SVM classifier without a model labelled nothing and said nothing.
+  Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  auto engine = std::make_unique<skyvis::Engine>();
+  Collect sink;
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  REQUIRE(sink.epochs.back().skymask.valid);
+  // A week later with no measurements: every ephemeris is out of date, nothing is labelled.
+  const std::uint16_t week = static_cast<std::uint16_t>(sink.epochs.back().week + 1);
+  REQUIRE(engine->process_measurements(week, sink.epochs.back().tow_s, {}, sink) == skyvis::Status::Ok);
+  const skyvis::EpochResult& empty = sink.epochs.back();
+  CHECK_FALSE(empty.skymask.valid);
+  CHECK(std::isnan(empty.skymask.sky_visibility));
+  for (float v : empty.skymask.mask_deg) CHECK(std::isnan(v));
+  CHECK(empty.classify_status == skyvis::Status::Ok);
+
+  skyvis::EngineConfig svm;
+  svm.classify.method = skyvis::classify::Method::Svm;
+  auto no_model = std::make_unique<skyvis::Engine>(svm);
+  Collect out;
+  no_model->feed(d.data(), d.size(), out);
+  REQUIRE(!out.epochs.empty());
+  for (const auto& e : out.epochs) {
+    CHECK(e.classify_status == skyvis::Status::InvalidArgument);
+    CHECK_FALSE(e.skymask.valid);
+  }
+}

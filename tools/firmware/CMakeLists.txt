@@ -9,9 +9,7 @@ set(SKYVIS_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SKYVIS_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SKYVIS_BUILD_PYTHON OFF CACHE BOOL "" FORCE)
 add_subdirectory(../.. skyvis EXCLUDE_FROM_ALL)
-# Capacity overrides (e.g. SKYVIS_MAX_MEASUREMENTS=32), PUBLIC so the image and the core agree.
-set(SKYVIS_CAPACITIES "" CACHE STRING "config.hpp overrides, a ;-list of NAME=VALUE")
-target_compile_definitions(skyvis_core PUBLIC ${SKYVIS_CAPACITIES})
+# Capacity overrides: -DSKYVIS_CAPACITIES=… (the core's CMakeLists), so the image and the core agree.
 
 # The packaged SVM model embedded as a string, as firmware would ship it.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/../../python/skyvis/data/los_nlos_svm.txt SKYVIS_SVM_MODEL_TEXT)

@@ -33,7 +33,10 @@ class NavBits {
   void set(std::size_t pos, unsigned len, std::uint32_t v) {
     if (pos % 8 == 0 && len % 8 == 0 && pos + len <= NBits) {  // whole bytes: the common case
       for (unsigned k = len / 8; k > 0; --k) {
-        bytes_[pos / 8 + (len / 8 - k)] = static_cast<std::uint8_t>(v >> (8 * (k - 1)));
+        // In range by the test above; checked again because GCC 12's -Warray-bounds misreads
+        // copy_from() inlined between NavBits of two sizes.
+        const std::size_t at = pos / 8 + (len / 8 - k);
+        if (at < sizeof bytes_) bytes_[at] = static_cast<std::uint8_t>(v >> (8 * (k - 1)));
       }
       return;
     }

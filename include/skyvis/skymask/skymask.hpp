@@ -16,7 +16,7 @@ namespace skyvis::skymask {
 /// (tracked and classified NLOS, or not tracked).
 struct SkyPoint {
   float azimuth_deg = 0;    ///< any value; wrapped to [0, 360)
-  float elevation_deg = 0;  ///< [0, 90]
+  float elevation_deg = 0;  ///< [0, 90] for the estimators; normalise_points takes [−90, 90], 0 below
   bool los = false;
 };
 

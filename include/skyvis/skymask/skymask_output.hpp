@@ -17,8 +17,11 @@ struct SkymaskOutput {
   bool valid = false;            ///< estimated this epoch
   Method method = Method::Off;
   Status status = Status::Ok;    ///< why not valid (Ok when off or without labelled satellites)
-  float mask_deg[kSkymaskBins] = {};  ///< boundary elevation, element i at azimuth i+1° [deg]
-  float sky_visibility = 0.0f;   ///< fraction of the sky above the boundary [0, 1]
+  /// Boundary elevation, element i at azimuth i+1° [deg]; NaN when not valid.
+  float mask_deg[kSkymaskBins] = {};
+  /// Σ (90° − b) / (90°·360°) in [0, 1] (DESIGN.md: paper 000 eq. 8 corrected): the mean share
+  /// of each azimuth's elevation range above the boundary, not a solid angle; NaN when not valid.
+  float sky_visibility = 0.0f;
   std::uint16_t points = 0;      ///< points the estimate used (accumulated window incl. side input)
   std::uint16_t los_points = 0;  ///< … of them LOS (0: no evidence of sky at all)
   /// This epoch's satellites newly stored. In a window a satellite that stays put only refreshes

@@ -114,6 +114,9 @@ class SplineEstimator {
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SplineParams& params, float* out,
                                 SplineInfo* info = nullptr);
 
+  /// The parameter ranges estimate() accepts, for any point count (its dense_* values included).
+  static bool valid(const SplineParams& params);
+
   /// The parameters an estimate of n points runs with: the dense_* values from dense_points,
   /// Table 2's limits scaled by the share of azimuth windows holding a point (coverage).
   static SplineParams effective_params(const SplineParams& params, std::size_t n, float coverage);

@@ -64,6 +64,8 @@ class SvmEstimator {
   /// the points and anchors exceed kMaxSvmPoints.
   [[nodiscard]] Status estimate(const SkyPoint* points, std::size_t n, const SvmSkymaskParams& params, float* out,
                                 SvmSkymaskInfo* info = nullptr);
+  /// The parameter ranges estimate() accepts (the point capacity aside).
+  static bool params_valid(const SvmSkymaskParams& params);
 
  private:
   static constexpr std::size_t kFeatures = 3;
