@@ -351,13 +351,14 @@ void Engine::process_epoch() {
     }
     int clocks = 0;
     for (int b = 0; b < 8; ++b) clocks += (systems >> b) & 1;
-    if (excluded > 0 && kept < 3 + clocks) {
-      result_.solution.nlos_kept = true;  // too few LOS satellites for the unknowns: keep the fix
+    if (excluded > 0 && kept < 4 + clocks) {
+      result_.solution.nlos_kept = true;  // no redundant LOS satellite for the unknowns: keep the fix
     } else if (excluded > 0) {
       position_.process(ephemerides_, result_, include_);
-      if (result_.solution.fix) {
+      const Solution& s = result_.solution;
+      if (s.fix && s.dof >= 1 && s.pdop <= pc.wls_ne_max_pdop) {
         result_.solution.nlos_excluded = excluded;
-      } else {  // too few LOS satellites: keep the all-satellite fix and say so
+      } else {  // the LOS satellites alone: no fix, or one that cannot be checked: keep them all
         position_.process(ephemerides_, result_);
         result_.solution.nlos_kept = true;
       }

@@ -163,7 +163,7 @@ double ephemeris_variance_m2(const nav::KeplerEphemeris& eph) {
 Status PositionStage::configure(const PositionConfig& config) {
   PositionConfig c = config;
   c.solver.mode = config.mode == SolverMode::Ls ? Mode::Ls : Mode::Wls;
-  if (!solve::config_valid(c.solver)) return Status::InvalidArgument;
+  if (!solve::config_valid(c.solver) || !(c.wls_ne_max_pdop > 0.0)) return Status::InvalidArgument;
   config_ = c;
   return Status::Ok;
 }

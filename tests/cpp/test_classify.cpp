@@ -288,7 +288,9 @@ TEST_CASE("wls_ne_excludes_the_nlos_satellites_or_keeps_them_and_says_so") {
     engine->flush(*sink);
     return sink;
   };
-  auto s = run(35.0f);
+  // 30 dB-Hz: the log has weaker satellites in every epoch and enough LOS ones left for a
+  // checked fix (a redundant measurement, PDOP ≤ wls_ne_max_pdop).
+  auto s = run(30.0f);
   REQUIRE(s->epochs.size() == 75);
   int excluded_epochs = 0;
   for (const auto& e : s->epochs) {
@@ -296,11 +298,22 @@ TEST_CASE("wls_ne_excludes_the_nlos_satellites_or_keeps_them_and_says_so") {
     CHECK(e->solution.mode == SolverMode::WlsNe);
     CHECK_FALSE(e->solution.nlos_kept);
     excluded_epochs += e->solution.nlos_excluded > 0;
+    CHECK(e->solution.dof >= 1);
+    CHECK(e->solution.pdop <= 10.0f);
     for (const Measurement& m : e->meas) {
       if (m.used) CHECK(m.label == static_cast<std::int8_t>(Label::Los));  // no NLOS in the fix
     }
   }
-  CHECK(excluded_epochs > 60);  // the log has C/N0 < 35 satellites in nearly every epoch
+  CHECK(excluded_epochs > 60);
+  // 35 dB-Hz: the LOS satellites left cannot be checked or spread too little (the first epoch:
+  // 7 for the 7 unknowns of four systems, PDOP 179; found in review: 57 m mean error, 426 m at
+  // worst), so every fix keeps the NLOS ones.
+  s = run(35.0f);
+  for (const auto& e : s->epochs) {
+    CHECK(e->solution.fix);
+    CHECK(e->solution.nlos_kept);
+    CHECK(e->solution.nlos_excluded == 0);
+  }
   // Every satellite NLOS (threshold 99 dB-Hz): nothing left to solve with, so the fix keeps them.
   s = run(99.0f);
   for (const auto& e : s->epochs) {

@@ -210,7 +210,7 @@ def test_wls_ne_with_the_svm_leaves_out_nlos_and_is_closer_to_the_truth(held_out
 
 
 def test_jsonl_and_csv_carry_label_and_score():
-    proc = run_cli(BUNDLED_LOG, "--classifier", "cn0", "--mode", "wls-ne", "-q")
+    proc = run_cli(BUNDLED_LOG, "--classifier", "cn0", "--cn0-threshold", "30", "--mode", "wls-ne", "-q")
     assert proc.returncode == 0, proc.stderr
     rec = json.loads(proc.stdout.decode().splitlines()[10])
     assert rec["mode"] == "wls-ne" and rec["nlos_excluded"] > 0 and rec["nlos_kept"] is False

@@ -49,6 +49,10 @@ struct PositionConfig {
   double max_geometry_age_s = 600.0;
   /// Non-tracked satellites are listed from this elevation up [deg].
   double sky_min_elevation_deg = 0.0;
+  /// WLS-NE keeps the NLOS satellites (solution.nlos_kept) unless the LOS ones alone leave at
+  /// least one redundant measurement (RAIM can test it) and a PDOP of at most this: leaving
+  /// blocked satellites out must not buy a fix from geometry that cannot be checked.
+  double wls_ne_max_pdop = 10.0;
 };
 
 /// Azimuth/elevation [deg] of a satellite seen from `rx_ecef_m` at true GPS time `t_rx`, from
