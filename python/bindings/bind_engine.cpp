@@ -414,9 +414,37 @@ void bind_engine(py::module_& m) {
             if (s == Status::UnsupportedVersion) throw py::value_error(path + ": not a RINEX 3 navigation file");
             if (s != Status::Ok) throw py::value_error(path + ": no END OF HEADER (not a RINEX navigation file?)");
             static constexpr const char* kNames[nav::kNumNavSystems] = {"GPS", "QZSS", "Galileo", "BeiDou", "GLONASS"};
+            std::uint32_t filled[nav::kNumNavSystems] = {};
+            if (centre_week != 0) {
+              // A satellite with no set within half a broadcast interval of the centre takes the
+              // nearest one its age limit allows (a short log converted by convbin has only the
+              // sets it heard, e.g. a GPS toe 1.5 h ahead): the limits less the 10-min reload step.
+              const nav::EphemerisLimits lim;
+              nav::RinexNavOptions wide = opt;
+              const double w[nav::kNumNavSystems] = {lim.gps_min_half_fit_s, lim.qzss_min_half_fit_s,
+                                                     lim.galileo_max_age_s, lim.beidou_max_age_s,
+                                                     lim.glonass_max_age_s};
+              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) wide.half_width_s[i] = std::max(0.0, w[i] - 600.0);
+              auto scratch = std::make_unique<nav::EphemerisStore>();
+              nav::RinexNavStats wst;
+              (void)nav::load_rinex_nav_file(path.c_str(), *scratch, &wst, wide);
+              const auto count = [](const nav::EphemerisStore& e, std::size_t sys) {
+                static constexpr std::uint8_t kGnss[nav::kNumNavSystems] = {0, 5, 2, 3, 6};
+                int n = 0;
+                for (int sv = 1; sv < 64; ++sv)
+                  n += sys == 4 ? e.latest_glonass(static_cast<std::uint8_t>(sv)) != nullptr
+                                : e.latest(kGnss[sys], static_cast<std::uint8_t>(sv)) != nullptr;
+                return n;
+              };
+              int before[nav::kNumNavSystems];
+              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) before[i] = count(self.ephemerides(), i);
+              self.ephemerides().copy_missing_sets_from(*scratch);
+              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i)
+                filled[i] = static_cast<std::uint32_t>(count(self.ephemerides(), i) - before[i]);
+            }
             py::dict d;
             for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) {
-              d[kNames[i]] = st.system[i].stored;
+              d[kNames[i]] = st.system[i].stored + filled[i];
             }
             d["malformed"] = st.malformed;
             d["first_error_line"] = st.first_error_line;

@@ -292,7 +292,9 @@ class Engine:
     def load_rinex_nav(self, path, centre: Optional[tuple[int, float]] = None) -> dict:
         """Load the ephemerides and ionosphere parameters of a RINEX 3 navigation file; returns
         counts per system. With ``centre=(week, tow)`` only the sets broadcast nearest that time
-        are loaded (the store keeps one set per satellite; a day-long file would leave its last).
+        are loaded (the store keeps one set per satellite; a day-long file would leave its last):
+        within half a broadcast interval, else — for a satellite with none that near, as in a
+        short log's converted file — the nearest its age limit allows.
         Raises SourceError when the file cannot be read or is not RINEX navigation data."""
         from skyvis.errors import SourceError
 

@@ -19,7 +19,7 @@ from skyvis.engine import MEASUREMENT_DTYPE
 from skyvis.errors import ParseError, SkyvisError, SourceError
 from skyvis.rinex_obs import gps_week_tow, read_header, read_obs
 
-from conftest import BUNDLED_LOG, SHARED
+from conftest import BUNDLED_LOG, ROOT, SHARED
 
 HK_OBS = SHARED / "rinex" / "hk_tst_2019_urban_drive" / "COM3_190428_124409.obs"
 needs_hk = pytest.mark.skipif(not HK_OBS.is_file(), reason="../shared/data/rinex absent")
@@ -204,6 +204,29 @@ def test_engine_and_rinex_of_the_same_ubx_log_agree(tmp_path):
     # GPS L1C/A + L2CL, Galileo E1C + E5bQ, BeiDou B1I D1, GLONASS L1OF + L2OF
     assert signals == {(0, 0), (0, 3), (2, 0), (2, 6), (3, 0), (6, 0), (6, 2)}
     assert n_phase > 1000
+
+
+@pytest.mark.skipif(shutil.which("convbin") is None or shutil.which("rnx2rtkp") is None,
+                    reason="RTKLIB convbin / rnx2rtkp not installed")
+def test_a_converted_log_positions_with_its_own_navigation_file(tmp_path):
+    """Found in review: convbin's navigation file of a 75 s log holds only the sets the log
+    heard (GPS toe 16:00, 1.5 h after the epochs). The sets nearest each epoch within half a
+    broadcast interval were none, and every epoch had "no ephemeris", where RTKLIB's rnx2rtkp
+    positions all 75. Such a satellite now takes the nearest set its age limit allows."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    import rtklib_spp
+
+    obs, nav = tmp_path / "x.obs", tmp_path / "x.nav"
+    subprocess.run(["convbin", "-r", "ubx", "-v", "3.03", "-od", "-os", "-o", str(obs), "-n", str(nav), str(BUNDLED_LOG)],
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rtklib_spp.rnx2rtkp_spp(obs, [nav], tmp_path / "x.pos", systems="GREC")
+    ref = rtklib_spp.read_pos(tmp_path / "x.pos")
+    ours = [e for e in skyvis.replay(obs, nav=[nav], systems="GREC") if e.fix]
+    assert len(ref) == len(ours) == 75
+    sol = np.array([[e.week, e.tow, e.solution["lat_deg"], e.solution["lon_deg"], e.solution["height_m"], 1, 0]
+                    for e in ours])
+    err = rtklib_spp.horizontal_errors(sol, ref)
+    assert np.all(np.isfinite(err)) and np.mean(err) < 5.0  # WLS against RTKLIB SPP: measured 1.0 m (max 1.3)
 
 
 def test_gps_week_tow_against_datetime():
