@@ -2,9 +2,10 @@
 """skyvis.replay(): iterate the epochs of a recorded UBX log or RINEX observation file."""
 from __future__ import annotations
 
+import itertools
 import os
 import stat
-from typing import Any, BinaryIO, Callable, Iterator, Optional, Sequence, Union
+from typing import Any, BinaryIO, Callable, Iterable, Iterator, Optional, Sequence, Union
 
 from skyvis.engine import Engine, EpochResult
 from skyvis.errors import ParseError, SourceError
@@ -102,14 +103,28 @@ def replay(
     nav = list(nav or ())
     # The store keeps one set per satellite: load the sets nearest the first epoch, then move
     # the window on with the epochs (as for RINEX observations, but without clearing: the log's
-    # own sets stay unless a file has newer ones). Without a first epoch (a stream), every set.
+    # own sets stay unless a file has newer ones).
     centre = None if first is None else first[0] * 604800.0 + first[1] + NAV_RELOAD_S / 2
-    _load_nav(engine, nav, centre)
+    if centre is not None or not nav:
+        _load_nav(engine, nav, centre)
+    else:
+        _load_nav(Engine(positioning=False), nav, None)  # a bad file fails before the input is read
     with open_source(source) as src:
-        while True:
-            chunk = src.read(CHUNK_SIZE)
-            if not chunk:
-                break
+        chunks: Iterable[bytes] = iter(lambda: src.read(CHUNK_SIZE), b"")
+        if nav and centre is None:
+            # A stream, or no first pass: read on until the first epoch gives the time to load
+            # the sets nearest it (every set would leave each satellite its last of the day),
+            # then replay what was read.
+            read, scan = [], Engine(positioning=False)
+            for chunk in chunks:
+                read.append(chunk)
+                t = next((e.week * 604800.0 + e.tow for e in scan.feed(chunk) if e.week), None)
+                if t is not None:
+                    centre = t + NAV_RELOAD_S / 2
+                    break
+            _load_nav(engine, nav, centre)  # centre None: the input has no epoch
+            chunks = itertools.chain(read, chunks)
+        for chunk in chunks:
             epochs = engine.feed(chunk)
             if on_error == "raise":
                 _check_damage(engine, src.name)

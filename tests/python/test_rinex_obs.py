@@ -551,3 +551,51 @@ def test_the_cli_reports_what_it_skipped_in_rinex_inputs(tmp_path):
     # Repeating --nav adds the files, as one list does.
     one = run_stream(obs, "--nav", nav_n, nav_b, "-q").stdout
     assert run_stream(obs, "--nav", nav_n, "--nav", nav_b, "-q").stdout == one
+
+
+HK = SHARED / "rinex" / "hk_tst_2019_urban_drive"
+
+
+@pytest.mark.skipif(not (HK / "hksc1180.19n").exists(), reason="../shared/data absent")
+def test_a_daily_navigation_file_serves_a_stream_as_it_serves_a_file(tmp_path):
+    """Found in review: from stdin or with --no-prescan the first epoch was unknown when the
+    navigation files were loaded, so every set was, and each satellite kept its last of the day
+    (22:00 for a noon log): 0 of 60 fixes, 60 of 60 from the file. Now the stream is read up to
+    its first epoch first, and the sets nearest that are loaded."""
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim import simulator
+
+    nav = [HK / "hksc1180.19n", HK / "hksc1180.19b"]
+    scenario = tmp_path / "open.toml"
+    scenario.write_text(f"""[scenario]
+name = "open"
+ephemeris = ["{nav[0]}", "{nav[1]}"]
+start = {{ week = 2051, tow = 43200.0 }}
+duration_s = 60
+systems = "GC"
+seed = 7
+[city]
+street_width_m = 20
+height_left_m = 0
+height_right_m = 0
+lat = 22.30
+lon = 114.18
+[[points]]
+name = "A"
+lat = 22.3001
+lon = 114.1801
+[signal]
+noise = false
+""")
+    (result,) = simulator.run(scenario_mod.load(scenario), tmp_path)
+    ubx = result["ubx"]
+    from_file = [e.solution["lat_deg"] for e in skyvis.replay(ubx, nav=nav) if e.fix]
+    no_prescan = [e.solution["lat_deg"] for e in skyvis.replay(ubx, nav=nav, prescan=False) if e.fix]
+    with open(ubx, "rb") as f:  # a file object: no first pass, as for stdin
+        stream = [e.solution["lat_deg"] for e in skyvis.replay(f, nav=nav) if e.fix]
+    assert len(from_file) == 60 and no_prescan == pytest.approx(from_file, abs=1e-9)
+    assert stream == pytest.approx(from_file, abs=1e-9)
+    r = subprocess.run(f"cat {ubx} | {sys.executable} -m skyvis.cli.stream - --nav {nav[0]} {nav[1]} -q",
+                       shell=True, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert sum('"fix":true' in line for line in r.stdout.splitlines()) == 60
