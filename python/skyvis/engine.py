@@ -67,7 +67,7 @@ class EpochResult:
     sequence: int
     week: int
     tow: float
-    leap_s: int
+    leap_s: Optional[int]  # None: unknown (a RINEX file whose headers do not give it)
     leap_s_valid: bool
     clock_reset: bool
     rawx_version: int
@@ -99,8 +99,9 @@ class EpochResult:
 
     @property
     def time_utc(self) -> Optional[str]:
-        """ISO 8601 UTC of the epoch, or None while the receiver has no GPS week (cold start)."""
-        if self.week == 0:
+        """ISO 8601 UTC of the epoch, or None while the receiver has no GPS week (cold start) or
+        the leap second is unknown."""
+        if self.week == 0 or self.leap_s is None:
             return None
         return format_utc(gps_to_utc(self.week, self.tow, self.leap_s))
 

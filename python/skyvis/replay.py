@@ -2,6 +2,7 @@
 """skyvis.replay(): iterate the epochs of a recorded UBX log or RINEX observation file."""
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import os
 import stat
@@ -169,6 +170,11 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     _load_nav(engine, nav, None)  # fail early on a bad navigation file
     centre = None
     with rinex_obs.read_obs(source) as reader:
+        # RINEX epochs are GPS time with no receiver leap second: take the observation or
+        # navigation header's LEAP SECONDS, or leave UTC unknown (never GPS time called UTC).
+        leap = reader.header.leap_s
+        leap = leap if leap is not None else next(
+            (s for s in (rinex_obs.nav_leap_seconds(p) for p in nav) if s is not None), None)
         try:
             for i, epoch in enumerate(reader):
                 t = epoch.week * 604800.0 + epoch.tow
@@ -176,7 +182,8 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
                     centre = t + NAV_RELOAD_S / 2
                     engine.clear_ephemerides()
                     _load_nav(engine, nav, centre)
-                yield from engine.process_measurements(epoch.week, epoch.tow, epoch.meas)
+                for e in engine.process_measurements(epoch.week, epoch.tow, epoch.meas):
+                    yield dataclasses.replace(e, leap_s=leap, leap_s_valid=leap is not None)
                 if progress is not None and i % 50 == 0:
                     progress(i, None, engine)
         finally:

@@ -149,6 +149,33 @@ def gps_week_tow(year: int, month: int, day: int, hour: int, minute: int,
     return week, dow * 86400.0 + hour * 3600.0 + minute * 60.0 + second
 
 
+def leap_seconds_field(line: str, beidou_file: bool = False) -> int:
+    """GPS − UTC [s] of a LEAP SECONDS header line (RINEX 3: I6 current leap seconds). Marked
+    "BDS" in columns 25–27, or in a BeiDou-only file (3.02 writers leave it unmarked, as the
+    navigation loader also assumes), it is BDT − UTC, 14 s less."""
+    value = int(line[0:6])
+    return value + 14 if line[24:27] == "BDS" or beidou_file else value
+
+
+def nav_leap_seconds(path: PathLike) -> Optional[int]:
+    """GPS − UTC [s] from a RINEX navigation file's header, or None when it has no LEAP SECONDS
+    line (or cannot be read: the navigation loader reports that)."""
+    try:
+        with open(path, encoding="ascii", errors="replace") as f:
+            beidou = False
+            for _, line in zip(range(500), f):
+                label = line[60:80].strip()
+                if label == "RINEX VERSION / TYPE":
+                    beidou = line[40:41] == "C"
+                elif label == "LEAP SECONDS":
+                    return leap_seconds_field(line, beidou)
+                if label == "END OF HEADER":
+                    return None
+    except (OSError, ValueError):
+        return None
+    return None
+
+
 @dataclass(frozen=True)
 class ObsHeader:
     """What skyvis uses from a RINEX 3 observation header."""
@@ -162,6 +189,7 @@ class ObsHeader:
     interval_s: Optional[float]              # INTERVAL [s]
     first_obs: Optional[Tuple[int, int, int, int, int, float]]  # TIME OF FIRST OBS
     obs_scale: Dict[Tuple[str, str], float] = field(default_factory=dict)  # OBS SCALE FACTOR
+    leap_s: Optional[int] = None             # LEAP SECONDS: GPS − UTC [s], when the header has it
 
 
 @dataclass(frozen=True)
@@ -212,6 +240,7 @@ class _HeaderBuilder:
         self.interval_s: Optional[float] = None
         self.first_obs: Optional[Tuple[int, int, int, int, int, float]] = None
         self.obs_scale: Dict[Tuple[str, str], float] = {}
+        self.leap_s: Optional[int] = None
         self._last_sys = ""      # SYS / # / OBS TYPES continuation lines
         self._scale_cont: Optional[Tuple[str, float]] = None
 
@@ -243,6 +272,8 @@ class _HeaderBuilder:
             self.first_obs = (int(line[0:6]), int(line[6:12]), int(line[12:18]),
                               int(line[18:24]), int(line[24:30]), float(line[30:43]))
             self.time_system = line[48:51].strip()
+        elif label == "LEAP SECONDS":
+            self.leap_s = leap_seconds_field(line)
         elif label == "OBS SCALE FACTOR":
             if line[0] != " ":
                 self._scale_cont = (line[0], float(int(line[2:6])))
@@ -257,7 +288,7 @@ class _HeaderBuilder:
         return ObsHeader(self.version, self.satellite_system,
                          {s: tuple(t) for s, t in self.obs_types.items()}, self.approx_xyz_m,
                          dict(self.glonass_k), self.time_system, self.interval_s,
-                         self.first_obs, dict(self.obs_scale))
+                         self.first_obs, dict(self.obs_scale), self.leap_s)
 
 
 def _check_first_line(name: str, line: str) -> Tuple[float, str]:

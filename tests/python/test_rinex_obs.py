@@ -599,3 +599,31 @@ noise = false
                        shell=True, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert sum('"fix":true' in line for line in r.stdout.splitlines()) == 60
+
+
+@pytest.mark.skipif(not (HK / "hksc1180.19n").exists(), reason="../shared/data absent")
+def test_rinex_epochs_carry_utc_from_the_headers_leap_seconds(tmp_path):
+    """Found in review: RINEX epochs had leap_s 0, so time_utc and NMEA were GPS time, 18 s
+    off. The leap second comes from the observation header, else from a navigation header
+    (BDT − UTC in a BeiDou file: + 14 s); with neither, UTC is unknown, never GPS time."""
+    obs = HK / "COM3_190428_124409.obs"
+    gps_n, bds_n = HK / "hksc1180.19n", HK / "hksc1180.19b"
+    gps0 = dt.datetime(1980, 1, 6)
+    for nav in ([gps_n, bds_n], [bds_n]):
+        e = next(skyvis.replay(obs, nav=nav))
+        expected = gps0 + dt.timedelta(weeks=e.week, seconds=e.tow - 18)  # 2019: GPS − UTC = 18 s
+        assert e.leap_s == 18 and e.leap_s_valid
+        assert e.time_utc == expected.strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"
+    # An observation file's own LEAP SECONDS line wins; none anywhere: no UTC.
+    lines = obs.read_text().splitlines(keepends=True)
+    end = next(i for i, line in enumerate(lines) if "END OF HEADER" in line)
+    own = tmp_path / "own.obs"
+    own.write_text("".join(lines[:end] + [f"{17:6d}{'':54s}LEAP SECONDS\n"] + lines[end:end + 400]))
+    assert next(skyvis.replay(own, nav=[gps_n])).leap_s == 17
+    bare = tmp_path / "bare.obs"
+    bare.write_text("".join(lines[:end + 400]))
+    e = next(skyvis.replay(bare))
+    assert e.leap_s is None and not e.leap_s_valid and e.time_utc is None
+    r = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", str(bare), "--format", "nmea", "-q"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.split(",")[1] == "", r.stdout[:80]  # RMC without a time
