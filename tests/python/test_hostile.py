@@ -277,6 +277,9 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     (["--tle-max", "5"], "--tle-max needs --tle"),
     (["--baudrate", "9600"], "--baudrate applies to a serial port"),
     (["--timeout", "0"], "must be in (0, 3600] seconds"),
+    (["--timeout", "5"], "--timeout applies to a serial port"),
+    (["--reconnect-timeout", "99"], "--reconnect-timeout applies to a serial port"),
+    (["--mode", "ls", "--weighting", "elevation"], "--mode ls weighs every measurement equally"),
 ], ids=lambda a: " ".join(a) if isinstance(a, list) else "")
 def test_options_that_would_do_nothing_are_errors(tmp_path, args, message):
     ref = tmp_path / "ref.csv"

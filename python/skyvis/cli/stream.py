@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="RINEX 3 navigation files: the sets nearest each epoch are used (a serial port: "
                         "the newest of each satellite); repeatable")
     p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights), wls (default) or wls-ne (WLS without the satellites classified NLOS)")
-    p.add_argument("--weighting", choices=WEIGHTINGS, default="cn0-elevation",
+    p.add_argument("--weighting", choices=WEIGHTINGS,
                    help="WLS weights: cn0-elevation (Realini & Reguzzoni, default) or elevation (RTKLIB model)")
     p.add_argument("--elevation-mask", type=float, default=10.0, metavar="DEG",
                    help="satellites below are not used in the solution (default 10)")
@@ -141,9 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "the error plot")
     p.add_argument("-o", "--output", help="write to FILE instead of stdout")
     p.add_argument("--baudrate", type=int, help=f"serial baud rate (default {DEFAULT_BAUDRATE})")
-    p.add_argument("--timeout", type=_timeout, default=1.0, help="serial read timeout [s] (default 1)")
+    p.add_argument("--timeout", type=_timeout, help="serial read timeout [s] (default 1)")
     p.add_argument(
-        "--reconnect-timeout", type=_positive, default=DEFAULT_RECONNECT_S,
+        "--reconnect-timeout", type=_positive,
         help=f"how long to retry a lost serial port before exiting [s] (default {DEFAULT_RECONNECT_S:g})",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
@@ -319,8 +319,18 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
         raise SkyvisError("--truth is used by --plot (the true skymask) and --tle (LEO visibility): give one")
     if args.tle_max is not None and not args.tle:
         raise SkyvisError("--tle-max needs --tle")
-    if args.baudrate is not None and not serial_mode:
-        raise SkyvisError(f"--baudrate applies to a serial port, not {args.source}")
+    for given, name in ((args.baudrate, "--baudrate"), (args.timeout, "--timeout"),
+                        (args.reconnect_timeout, "--reconnect-timeout")):
+        if given is not None and not serial_mode:
+            raise SkyvisError(f"{name} applies to a serial port, not {args.source}")
+    if args.timeout is None:
+        args.timeout = 1.0
+    if args.reconnect_timeout is None:
+        args.reconnect_timeout = DEFAULT_RECONNECT_S
+    if args.mode == "ls" and args.weighting is not None:
+        raise SkyvisError("--weighting sets the WLS weights: --mode ls weighs every measurement equally")
+    if args.weighting is None:
+        args.weighting = "cn0-elevation"
     if args.no_prescan and (serial_mode or args.source == "-" or is_rinex_obs(args.source)):
         raise SkyvisError("--no-prescan applies to a UBX file (streams and RINEX files have no first pass)")
 
