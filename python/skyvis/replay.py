@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import io
 import itertools
 import os
 import stat
@@ -32,6 +33,20 @@ def _is_regular_file(source: Any) -> bool:
     try:
         return path != "-" and stat.S_ISREG(os.stat(path).st_mode)
     except OSError:
+        return False
+
+
+def _is_rewindable(source: Any) -> bool:
+    """A binary file object that can be read twice: in memory, or a regular file."""
+    if not hasattr(source, "read"):
+        return False
+    try:
+        if not source.seekable():
+            return False
+        if isinstance(source, io.BytesIO):
+            return True
+        return stat.S_ISREG(os.fstat(source.fileno()).st_mode)
+    except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
         return False
 
 
@@ -80,8 +95,9 @@ def replay(
 
     nav: RINEX 3 navigation files: the sets nearest the first epoch are loaded before it, and
         the window moves on with the epochs (the store keeps one set per satellite).
-    prescan: read a UBX file's navigation data in a first pass (default: for regular files;
-        impossible for stdin and serial ports).
+    prescan: read a UBX file's navigation data in a first pass (default: for regular files and
+        for file objects that can be read twice — a regular file or BytesIO, rewound after it;
+        impossible for stdin, pipes and serial ports).
     on_error: "skip" (default) counts damaged frames in ``engine.stats()`` and goes on — only
         the damaged frames are lost; "raise" raises ParseError at the first one.
     require_frames: raise SourceError at the end if the input held no UBX frame at all.
@@ -99,8 +115,14 @@ def replay(
         yield from _replay_rinex(source, engine, list(nav or ()), progress)
         return
     first = None
-    if prescan if prescan is not None else _is_regular_file(source):
+    rewind = _is_rewindable(source)
+    if prescan and hasattr(source, "read") and not rewind:
+        raise ValueError("prescan reads the input twice: not possible for this file object (a pipe or stream)")
+    if prescan if prescan is not None else (_is_regular_file(source) or rewind):
+        start = source.tell() if rewind else None
         first = prescan_ephemerides(source, engine)
+        if start is not None:
+            source.seek(start)
     nav = list(nav or ())
     # The store keeps one set per satellite: load the sets nearest the first epoch, then move
     # the window on with the epochs (as for RINEX observations, but without clearing: the log's

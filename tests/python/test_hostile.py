@@ -354,3 +354,22 @@ def test_output_that_is_the_file_on_stdin_is_refused(tmp_path):
                               stdin=stdin, capture_output=True, timeout=120)
     _one_clean_error_line(proc)
     assert path.read_bytes() == BUNDLED_LOG.read_bytes()
+
+
+def test_a_file_object_replays_as_its_path_does():
+    # Found in review: only paths got the first pass over the navigation data, so an open file
+    # or BytesIO of the same log gave 56 fixes instead of 75. A file object that can be read
+    # twice now gets it too (and is rewound); one that cannot refuses prescan=True.
+    import io
+    import os
+
+    data = BUNDLED_LOG.read_bytes()
+    by_path = [(e.tow, e.fix) for e in skyvis.replay(BUNDLED_LOG)]
+    assert sum(f for _, f in by_path) == 75
+    with open(BUNDLED_LOG, "rb") as f:
+        assert [(e.tow, e.fix) for e in skyvis.replay(f)] == by_path
+    assert [(e.tow, e.fix) for e in skyvis.replay(io.BytesIO(data))] == by_path
+    r, w = os.pipe()
+    with os.fdopen(r, "rb") as pipe, os.fdopen(w, "wb") as _:
+        with pytest.raises(ValueError, match="reads the input twice"):
+            next(skyvis.replay(pipe, prescan=True))

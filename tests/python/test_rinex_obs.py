@@ -591,8 +591,8 @@ noise = false
     ubx = result["ubx"]
     from_file = [e.solution["lat_deg"] for e in skyvis.replay(ubx, nav=nav) if e.fix]
     no_prescan = [e.solution["lat_deg"] for e in skyvis.replay(ubx, nav=nav, prescan=False) if e.fix]
-    with open(ubx, "rb") as f:  # a file object: no first pass, as for stdin
-        stream = [e.solution["lat_deg"] for e in skyvis.replay(f, nav=nav) if e.fix]
+    with open(ubx, "rb") as f:  # a file object without its first pass, as stdin
+        stream = [e.solution["lat_deg"] for e in skyvis.replay(f, nav=nav, prescan=False) if e.fix]
     assert len(from_file) == 60 and no_prescan == pytest.approx(from_file, abs=1e-9)
     assert stream == pytest.approx(from_file, abs=1e-9)
     r = subprocess.run(f"cat {ubx} | {sys.executable} -m skyvis.cli.stream - --nav {nav[0]} {nav[1]} -q",
