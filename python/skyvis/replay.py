@@ -138,14 +138,17 @@ def replay(
             # A stream, or no first pass: read on until the first epoch gives the time to load
             # the sets nearest it (every set would leave each satellite its last of the day),
             # then replay what was read.
-            read, scan = [], Engine(positioning=False)
+            read, scan, size = [], Engine(positioning=False), 0
             for chunk in chunks:
                 read.append(chunk)
+                size += len(chunk)
                 t = next((e.week * 604800.0 + e.tow for e in scan.feed(chunk) if e.week), None)
                 if t is not None:
                     centre = t + NAV_RELOAD_S / 2
                     break
-            _load_nav(engine, nav, centre)  # centre None: the input has no epoch
+                if size >= MAX_BYTES_BEFORE_FIRST_EPOCH:
+                    break  # no epoch in sight: every set, as before
+            _load_nav(engine, nav, centre)  # centre None: no epoch (yet)
             chunks = itertools.chain(read, chunks)
         for chunk in chunks:
             epochs = engine.feed(chunk)
@@ -173,6 +176,8 @@ def replay(
 
 #: RINEX navigation files are reloaded around the epoch time when it moves this far [s].
 NAV_RELOAD_S = 600.0
+#: A stream is held back at most this long [bytes] waiting for its first epoch's time.
+MAX_BYTES_BEFORE_FIRST_EPOCH = 8 << 20
 
 
 def _load_nav(engine: Engine, nav: list, centre_s: Optional[float]) -> None:
