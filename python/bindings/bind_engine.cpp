@@ -299,7 +299,7 @@ void bind_engine(py::module_& m) {
       .def(py::init([](bool enabled, int mode, int weighting, double elevation_mask_deg, int systems,
                        bool raim, double raim_alpha, int max_exclusions, bool ionosphere,
                        bool troposphere, int classifier, float cn0_threshold,
-                       const std::vector<std::tuple<int, int, float>>& cn0_thresholds) {
+                       const std::vector<std::tuple<int, int, float>>& cn0_thresholds, double wls_ne_max_pdop) {
              EngineConfig c;
              if (cn0_thresholds.size() > kMaxCn0Thresholds)
                throw py::value_error("more per-signal C/N0 thresholds than SKYVIS_MAX_CN0_THRESHOLDS");
@@ -322,7 +322,9 @@ void bind_engine(py::module_& m) {
              p.solver.max_exclusions = max_exclusions;
              p.ionosphere = ionosphere;
              p.troposphere = troposphere;
-             if (!solve::config_valid(p.solver)) throw py::value_error("invalid positioning settings");
+             p.wls_ne_max_pdop = wls_ne_max_pdop;
+             if (!solve::config_valid(p.solver) || !(wls_ne_max_pdop > 0.0))
+               throw py::value_error("invalid positioning settings");
              return std::make_unique<Engine>(c);
            }),
            py::arg("enabled") = true, py::arg("mode") = 1, py::arg("weighting") = 1,
@@ -330,7 +332,8 @@ void bind_engine(py::module_& m) {
            py::arg("raim") = true, py::arg("raim_alpha") = 1e-3, py::arg("max_exclusions") = 2,
            py::arg("ionosphere") = true, py::arg("troposphere") = true, py::arg("classifier") = 1,
            py::arg("cn0_threshold") = 35.0f,
-           py::arg("cn0_thresholds") = std::vector<std::tuple<int, int, float>>{})
+           py::arg("cn0_thresholds") = std::vector<std::tuple<int, int, float>>{},
+           py::arg("wls_ne_max_pdop") = 10.0)
       .def(
           "set_skymask",
           [](Engine& self, int method, const py::dict& spline, const py::dict& svm, const py::dict& accumulate,

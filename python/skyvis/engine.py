@@ -123,6 +123,7 @@ class Engine:
         raim: bool = True,
         raim_alpha: float = 1e-3,
         max_exclusions: int = 2,
+        wls_ne_max_pdop: float = 10.0,
         ionosphere: bool = True,
         troposphere: bool = True,
         positioning: bool = True,
@@ -141,7 +142,9 @@ class Engine:
         would remain and says so in ``solution["nlos_kept"]``); ``weighting`` "elevation"
         (RTKLIB model) or "cn0-elevation" (Realini & Reguzzoni); ``systems`` RINEX letters of
         the constellations to use; RAIM false-alarm probability ``raim_alpha`` (1e-2, 1e-3 or
-        1e-4) and at most ``max_exclusions`` exclusions.
+        1e-4) and at most ``max_exclusions`` exclusions. WLS-NE leaves the NLOS satellites out
+        only when the LOS ones alone leave a redundant measurement and a PDOP of at most
+        ``wls_ne_max_pdop``.
 
         LOS/NLOS classification: ``classifier`` "cn0" (NLOS below ``cn0_threshold`` dB-Hz, per
         signal from ``cn0_thresholds`` {(gnssId, sigId): dB-Hz}), "svm" (``svm_model``: a model
@@ -181,9 +184,11 @@ class Engine:
             raise ValueError(f"raim_alpha must be 1e-2, 1e-3 or 1e-4, not {raim_alpha}")
         if max_exclusions < 0:
             raise ValueError("max_exclusions must be >= 0")
+        if not (np.isfinite(wls_ne_max_pdop) and wls_ne_max_pdop > 0.0):
+            raise ValueError(f"wls_ne_max_pdop must be a number > 0, not {wls_ne_max_pdop}")
         self.options = dict(mode=mode, weighting=weighting, elevation_mask_deg=elevation_mask_deg,
                             systems=systems, raim=raim, raim_alpha=raim_alpha,
-                            max_exclusions=max_exclusions, ionosphere=ionosphere,
+                            max_exclusions=max_exclusions, wls_ne_max_pdop=wls_ne_max_pdop, ionosphere=ionosphere,
                             troposphere=troposphere, positioning=positioning)
         self._skymask_svm_scratch = None
         self._sky_source = None
@@ -193,7 +198,7 @@ class Engine:
         self._core = _core.Engine(
             enabled=positioning, mode=MODES.index(mode), weighting=WEIGHTINGS.index(weighting),
             elevation_mask_deg=float(elevation_mask_deg), systems=systems_mask(systems), raim=raim,
-            raim_alpha=float(raim_alpha), max_exclusions=int(max_exclusions),
+            raim_alpha=float(raim_alpha), max_exclusions=int(max_exclusions), wls_ne_max_pdop=float(wls_ne_max_pdop),
             ionosphere=ionosphere, troposphere=troposphere, classifier=CLASSIFIERS.index(classifier),
             cn0_threshold=float(cn0_threshold), cn0_thresholds=per_signal)
         self.options.update(classifier=classifier, cn0_threshold=cn0_threshold)

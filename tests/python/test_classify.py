@@ -274,3 +274,17 @@ def test_malformed_model_files_give_one_line_and_exit_2(tmp_path, text, message)
         return
     assert proc.returncode == 2
     assert err.count("\n") == 1 and err.startswith("skyvis-stream: error:") and message in err and str(path) in err
+
+
+def test_wls_ne_keeps_the_nlos_satellites_unless_the_los_fix_can_be_checked():
+    # The bundled log at 35 dB-Hz leaves 7–9 LOS satellites for 7 unknowns: every LOS-only fix
+    # has no redundancy or a PDOP above 10, so each keeps the NLOS satellites; allowing any PDOP
+    # still keeps those without a redundant measurement (RAIM could not test them).
+    strict = list(skyvis.replay(BUNDLED_LOG, mode="wls-ne"))
+    loose = list(skyvis.replay(BUNDLED_LOG, mode="wls-ne", wls_ne_max_pdop=1e6))
+    assert all(e.solution["nlos_kept"] for e in strict)
+    excluded = [e for e in loose if not e.solution["nlos_kept"]]
+    assert 0 < len(excluded) < len(loose)
+    assert all(e.solution["dof"] >= 1 for e in excluded)
+    with pytest.raises(ValueError, match="wls_ne_max_pdop"):
+        skyvis.Engine(wls_ne_max_pdop=0.0)
