@@ -181,9 +181,10 @@ static_assert(kMaxSvmPoints >= 2 && kMaxSupportVectors >= 1 && kMaxSvmFeatures >
               "an SVM needs two training points, one support vector and one feature");
 
 /// Every capacity above as one type. The Engine's constructor takes it (engine.hpp), so code
-/// compiled with other SKYVIS_MAX_* values than the library it links fails to link ("undefined
-/// reference to skyvis::Engine::Engine(…, CapacitiesTag<…>)") instead of running with another
-/// layout of the same classes. Build both with the same values (CMake: SKYVIS_CAPACITIES, which
+/// that constructs an Engine with other SKYVIS_MAX_* values than the library it links fails to
+/// link ("undefined reference to skyvis::Engine::Engine(…, CapacitiesTag<…>)") instead of
+/// running with another layout of the same classes. Classes used without an Engine are not
+/// checked. Build both with the same values (CMake: SKYVIS_CAPACITIES, which
 /// the installed package passes on to its consumers).
 template <std::size_t...>
 struct CapacitiesTag {};

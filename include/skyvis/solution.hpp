@@ -57,8 +57,9 @@ struct Solution {
   std::uint8_t iterations = 0;  ///< Gauss–Newton steps of all passes
   /// WLS-NE: satellites classified NLOS and left out of the final solve.
   std::uint16_t nlos_excluded = 0;
-  /// WLS-NE: without the NLOS satellites no fix was possible (too few, or singular geometry),
-  /// so this solution keeps them; nlos_excluded is then 0.
+  /// WLS-NE: the LOS satellites alone gave no fix that can be checked (too few for a redundant
+  /// measurement, singular geometry, or a PDOP above PositionConfig::wls_ne_max_pdop), so this
+  /// solution keeps the NLOS ones; nlos_excluded is then 0.
   bool nlos_kept = false;
   /// No fix, but the satellites' az/el come from a single-clock position of four or more
   /// satellites without mask or RAIM (geometry for the classifier and skymask only).

@@ -408,54 +408,60 @@ void bind_engine(py::module_& m) {
           "only for satellites and parameters this engine has none of).")
       .def(
           "load_rinex_nav",
-          [](Engine& self, const std::string& path, int centre_week, double centre_tow) {
+          [](Engine& self, const std::string& path, int centre_week, double centre_tow, bool fallback) {
+            static constexpr const char* kNames[nav::kNumNavSystems] = {"GPS", "QZSS", "Galileo", "BeiDou", "GLONASS"};
+            const auto check = [&path](Status s, const nav::RinexNavStats& st) {
+              if (s == Status::InvalidArgument && st.lines == 0) throw py::value_error("cannot open " + path);
+              if (s == Status::UnsupportedVersion) throw py::value_error(path + ": not a RINEX 3 navigation file");
+              if (s != Status::Ok) throw py::value_error(path + ": no END OF HEADER (not a RINEX navigation file?)");
+            };
             nav::RinexNavStats st;
             nav::RinexNavOptions opt;
             opt.centre = nav::GpsTime{centre_week, centre_tow};
-            const Status s = nav::load_rinex_nav_file(path.c_str(), self.ephemerides(), &st, opt);
-            if (s == Status::InvalidArgument && st.lines == 0) throw py::value_error("cannot open " + path);
-            if (s == Status::UnsupportedVersion) throw py::value_error(path + ": not a RINEX 3 navigation file");
-            if (s != Status::Ok) throw py::value_error(path + ": no END OF HEADER (not a RINEX navigation file?)");
-            static constexpr const char* kNames[nav::kNumNavSystems] = {"GPS", "QZSS", "Galileo", "BeiDou", "GLONASS"};
-            std::uint32_t filled[nav::kNumNavSystems] = {};
-            if (centre_week != 0) {
-              // A satellite with no set within half a broadcast interval of the centre takes the
-              // nearest one its age limit allows (a short log converted by convbin has only the
-              // sets it heard, e.g. a GPS toe 1.5 h ahead): the limits less the 10-min reload step.
-              const nav::EphemerisLimits lim;
-              nav::RinexNavOptions wide = opt;
-              const double w[nav::kNumNavSystems] = {lim.gps_min_half_fit_s, lim.qzss_min_half_fit_s,
-                                                     lim.galileo_max_age_s, lim.beidou_max_age_s,
-                                                     lim.glonass_max_age_s};
-              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) wide.half_width_s[i] = std::max(0.0, w[i] - 600.0);
-              auto scratch = std::make_unique<nav::EphemerisStore>();
-              nav::RinexNavStats wst;
-              (void)nav::load_rinex_nav_file(path.c_str(), *scratch, &wst, wide);
-              const auto count = [](const nav::EphemerisStore& e, std::size_t sys) {
-                static constexpr std::uint8_t kGnss[nav::kNumNavSystems] = {0, 5, 2, 3, 6};
-                int n = 0;
-                for (int sv = 1; sv < 64; ++sv)
-                  n += sys == 4 ? e.latest_glonass(static_cast<std::uint8_t>(sv)) != nullptr
-                                : e.latest(kGnss[sys], static_cast<std::uint8_t>(sv)) != nullptr;
-                return n;
-              };
-              int before[nav::kNumNavSystems];
-              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) before[i] = count(self.ephemerides(), i);
-              self.ephemerides().copy_missing_sets_from(*scratch);
-              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i)
-                filled[i] = static_cast<std::uint32_t>(count(self.ephemerides(), i) - before[i]);
-            }
             py::dict d;
-            for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) {
-              d[kNames[i]] = st.system[i].stored + filled[i];
+            if (!fallback) {
+              check(nav::load_rinex_nav_file(path.c_str(), self.ephemerides(), &st, opt), st);
+              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) d[kNames[i]] = st.system[i].stored;
+              d["malformed"] = st.malformed;
+              d["first_error_line"] = st.first_error_line;
+              return d;
             }
-            d["malformed"] = st.malformed;
-            d["first_error_line"] = st.first_error_line;
+            // Fallback (after every file's own window): a satellite still without a set takes
+            // one within its age limit, less the 10-min reload step, from the narrowest ring
+            // that has one (quarters of the limit), so the nearest set to within a quarter, not
+            // the newest; a short log's convbin file holds only the sets it heard.
+            const nav::EphemerisLimits lim;
+            const double limit[nav::kNumNavSystems] = {lim.gps_min_half_fit_s, lim.qzss_min_half_fit_s,
+                                                       lim.galileo_max_age_s, lim.beidou_max_age_s,
+                                                       lim.glonass_max_age_s};
+            const auto count = [](const nav::EphemerisStore& e, std::size_t sys) {
+              static constexpr std::uint8_t kGnss[nav::kNumNavSystems] = {0, 5, 2, 3, 6};
+              int n = 0;
+              for (int sv = 1; sv < 64; ++sv)
+                n += sys == 4 ? e.latest_glonass(static_cast<std::uint8_t>(sv)) != nullptr
+                              : e.latest(kGnss[sys], static_cast<std::uint8_t>(sv)) != nullptr;
+              return n;
+            };
+            int before[nav::kNumNavSystems];
+            for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) before[i] = count(self.ephemerides(), i);
+            auto scratch = std::make_unique<nav::EphemerisStore>();
+            for (int quarter = 1; quarter <= 4; ++quarter) {
+              nav::RinexNavOptions ring = opt;
+              for (std::size_t i = 0; i < nav::kNumNavSystems; ++i)
+                ring.half_width_s[i] = std::max(0.0, limit[i] - 600.0) * quarter / 4.0;
+              scratch->clear();
+              check(nav::load_rinex_nav_file(path.c_str(), *scratch, &st, ring), st);
+              self.ephemerides().copy_missing_sets_from(*scratch);
+            }
+            for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) d[kNames[i]] = count(self.ephemerides(), i) - before[i];
+            d["malformed"] = 0;  // counted by the window pass over the same file
+            d["first_error_line"] = 0;
             return d;
           },
-          py::arg("path"), py::arg("centre_week") = 0, py::arg("centre_tow") = 0.0,
+          py::arg("path"), py::arg("centre_week") = 0, py::arg("centre_tow") = 0.0, py::arg("fallback") = false,
           "Load a RINEX 3 navigation file into the ephemeris store (with centre_week > 0 only the sets "
-          "nearest that time); counts per system.")
+          "nearest that time; fallback: only for satellites still without a set, within their age "
+          "limits); counts per system.")
       .def(
           "predict_satellites",
           [](const Engine& self, int week, double tow, std::array<double, 3> rx, int systems) {

@@ -138,8 +138,9 @@ class Engine:
         skymask_label_margin: Optional[float] = None,
     ) -> None:
         """Positioning options (the C++ PositionConfig): ``mode`` "ls" (equal weights), "wls" or
-        "wls-ne" (WLS without the satellites classified NLOS; the fix keeps them when too few
-        would remain and says so in ``solution["nlos_kept"]``); ``weighting`` "elevation"
+        "wls-ne" (WLS without the satellites classified NLOS; the fix keeps them, and says so in
+        ``solution["nlos_kept"]``, when the LOS ones alone cannot give a checked fix — see
+        ``wls_ne_max_pdop`` below); ``weighting`` "elevation"
         (RTKLIB model) or "cn0-elevation" (Realini & Reguzzoni); ``systems`` RINEX letters of
         the constellations to use; RAIM false-alarm probability ``raim_alpha`` (1e-2, 1e-3 or
         1e-4) and at most ``max_exclusions`` exclusions. WLS-NE leaves the NLOS satellites out
@@ -295,12 +296,14 @@ class Engine:
         ``missing_only``: only for satellites and parameters this engine has none of."""
         self._core.copy_ephemerides_from(other._core, missing_only)
 
-    def load_rinex_nav(self, path, centre: Optional[tuple[int, float]] = None) -> dict:
+    def load_rinex_nav(self, path, centre: Optional[tuple[int, float]] = None, fallback: bool = True) -> dict:
         """Load the ephemerides and ionosphere parameters of a RINEX 3 navigation file; returns
         counts per system. With ``centre=(week, tow)`` only the sets broadcast nearest that time
         are loaded (the store keeps one set per satellite; a day-long file would leave its last):
-        within half a broadcast interval, else — for a satellite with none that near, as in a
-        short log's converted file — the nearest its age limit allows.
+        within half a broadcast interval, then (``fallback``) for a satellite with none that
+        near, as in a short log's converted file, the nearest its age limit allows. With several
+        files, load each without the fallback first and then :meth:`fill_from_rinex_nav` each,
+        so a far set of one file never keeps out a near one of the next (skyvis.replay does).
         Raises SourceError when the file cannot be read or is not RINEX navigation data."""
         from skyvis.errors import SourceError
 
@@ -314,7 +317,22 @@ class Engine:
         if counts["malformed"]:  # records skipped: reported, never silently lost
             self.input_damage[os.fspath(path)] = {"malformed_records": counts["malformed"],
                                                   "first_error_line": counts["first_error_line"]}
+        if centre is not None and fallback:
+            for system, n in self.fill_from_rinex_nav(path, centre).items():
+                counts[system] += n
         return counts
+
+    def fill_from_rinex_nav(self, path, centre: tuple[int, float]) -> dict:
+        """For the satellites that still have no set: the one of a RINEX 3 navigation file
+        nearest ``centre`` (to within a quarter of the age limit) that the age limits allow.
+        Returns the satellites filled per system."""
+        from skyvis.errors import SourceError
+
+        try:
+            counts = self._core.load_rinex_nav(os.fspath(path), int(centre[0]), float(centre[1]), fallback=True)
+        except ValueError as exc:
+            raise SourceError(str(exc)) from None
+        return {k: v for k, v in counts.items() if k not in ("malformed", "first_error_line")}
 
     def predict_satellites(self, week: int, tow: float, rx_ecef_m, systems: str = "GRECJ") -> np.ndarray:
         """Every satellite with a usable ephemeris as seen from ``rx_ecef_m`` at true GPS time

@@ -262,8 +262,8 @@ class SummaryWriter:
             w(f"receiver: {mon_ver['swVersion']} / {mon_ver['hwVersion']}; {'; '.join(mon_ver['extension'])}\n")
         w(f"epochs: {self.epochs}\n")
         if self.first is not None and self.last is not None:
-            w(f"first epoch: week {self.first.week} tow {self.first.tow:.3f} ({self.first.time_utc})\n")
-            w(f"last epoch:  week {self.last.week} tow {self.last.tow:.3f} ({self.last.time_utc})\n")
+            w(f"first epoch: week {self.first.week} tow {self.first.tow:.3f} ({self.first.time_utc or 'UTC unknown'})\n")
+            w(f"last epoch:  week {self.last.week} tow {self.last.tow:.3f} ({self.last.time_utc or 'UTC unknown'})\n")
             n = self.meas_counts
             w(f"measurements per epoch: min {min(n)} mean {sum(n) / len(n):.1f} max {max(n)}\n")
             w(f"epochs with receiver fix: {self.with_fix}\n")

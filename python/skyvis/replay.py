@@ -11,6 +11,7 @@ from typing import Any, BinaryIO, Callable, Iterable, Iterator, Optional, Sequen
 
 from skyvis.engine import Engine, EpochResult
 from skyvis.errors import ParseError, SourceError
+from skyvis.gpstime import gps_minus_utc
 from skyvis.sources import PathLike, open_source
 
 #: Read size: large enough that per-call overhead vanishes, small enough to stream.
@@ -181,10 +182,15 @@ MAX_BYTES_BEFORE_FIRST_EPOCH = 8 << 20
 
 
 def _load_nav(engine: Engine, nav: list, centre_s: Optional[float]) -> None:
-    """Load the navigation files' sets nearest centre_s (GPS seconds; None: every set)."""
+    """Load the navigation files' sets nearest centre_s (GPS seconds; None: every set): every
+    file's own window first, then the fallback for satellites still without a set, so the order
+    of the files does not matter."""
     centre = None if centre_s is None else (int(centre_s // 604800), centre_s % 604800)
     for path in nav:
-        engine.load_rinex_nav(path, centre=centre)
+        engine.load_rinex_nav(path, centre=centre, fallback=False)
+    if centre is not None:
+        for path in nav:
+            engine.fill_from_rinex_nav(path, centre)
 
 
 def _replay_rinex(source: PathLike, engine: Engine, nav: list,
@@ -198,9 +204,10 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     centre = None
     with rinex_obs.read_obs(source) as reader:
         # RINEX epochs are GPS time with no receiver leap second: take the observation or
-        # navigation header's LEAP SECONDS, or leave UTC unknown (never GPS time called UTC).
-        leap = reader.header.leap_s
-        leap = leap if leap is not None else next(
+        # navigation header's LEAP SECONDS, else the IERS table's value for the epoch, else
+        # leave UTC unknown (never GPS time called UTC).
+        header_leap = reader.header.leap_s
+        header_leap = header_leap if header_leap is not None else next(
             (s for s in (rinex_obs.nav_leap_seconds(p) for p in nav) if s is not None), None)
         try:
             for i, epoch in enumerate(reader):
@@ -209,6 +216,7 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
                     centre = t + NAV_RELOAD_S / 2
                     engine.clear_ephemerides()
                     _load_nav(engine, nav, centre)
+                leap = header_leap if header_leap is not None else gps_minus_utc(epoch.week, epoch.tow)
                 for e in engine.process_measurements(epoch.week, epoch.tow, epoch.meas):
                     yield dataclasses.replace(e, leap_s=leap, leap_s_valid=leap is not None)
                 if progress is not None and i % 50 == 0:

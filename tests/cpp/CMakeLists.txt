@@ -51,9 +51,21 @@ add_test(NAME test_capacity COMMAND test_capacity)
 
 # Code compiled with other capacities than the library must not link (config.hpp, Capacities):
 # built on demand by the test, which passes when the linker names the missing constructor.
+# The probe changes a capacity the library was built with at its default: the first of these
+# that SKYVIS_CAPACITIES leaves alone, one above that default (config.hpp).
+set(_probe_define "")
+foreach(_candidate "SKYVIS_MAX_MONVER_EXTENSIONS=10" "SKYVIS_MAX_MESSAGE_TYPES=64" "SKYVIS_MAX_CN0_THRESHOLDS=16")
+  string(REPLACE "=" ";" _parts "${_candidate}")
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _default)
+  if(NOT _probe_define AND NOT "${SKYVIS_CAPACITIES}" MATCHES "${_name}=")
+    math(EXPR _other "${_default} + 1")
+    set(_probe_define "${_name}=${_other}")
+  endif()
+endforeach()
 add_executable(abi_mismatch_probe EXCLUDE_FROM_ALL abi_mismatch_probe.cpp)
 target_link_libraries(abi_mismatch_probe PRIVATE skyvis_core)
-target_compile_definitions(abi_mismatch_probe PRIVATE SKYVIS_MAX_MEASUREMENTS=32)
+target_compile_definitions(abi_mismatch_probe PRIVATE ${_probe_define})
 add_test(NAME test_capacity_mismatch_fails_to_link
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target abi_mismatch_probe)
 set_tests_properties(test_capacity_mismatch_fails_to_link PROPERTIES

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-/// @brief Compiled with SKYVIS_MAX_MEASUREMENTS=32 against a library built with the default:
+/// @brief Compiled with one capacity other than the library's (tests/cpp/CMakeLists.txt):
 ///        test_capacity_mismatch_fails_to_link expects this not to link (config.hpp, Capacities).
 #include "skyvis/engine.hpp"
 

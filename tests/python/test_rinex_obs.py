@@ -620,10 +620,66 @@ def test_rinex_epochs_carry_utc_from_the_headers_leap_seconds(tmp_path):
     own = tmp_path / "own.obs"
     own.write_text("".join(lines[:end] + [f"{17:6d}{'':54s}LEAP SECONDS\n"] + lines[end:end + 400]))
     assert next(skyvis.replay(own, nav=[gps_n])).leap_s == 17
+    # No header gives it: the IERS table's 18 s for 2019 (independently: 18 since 2017-01-01).
     bare = tmp_path / "bare.obs"
     bare.write_text("".join(lines[:end + 400]))
-    e = next(skyvis.replay(bare))
+    assert next(skyvis.replay(bare)).leap_s == 18
+    # Beyond the table's horizon: unknown, and NMEA leaves the time empty.
+    from skyvis.gpstime import LEAP_SECONDS_KNOWN_UNTIL, gps_minus_utc
+
+    later = tmp_path / "later.obs"
+    year = LEAP_SECONDS_KNOWN_UNTIL.year + 1
+    later.write_text("".join(line.replace("> 2019", f"> {year}") if line.startswith("> 2019") else line
+                             for line in lines[:end + 400]))
+    e = next(skyvis.replay(later))
+    assert gps_minus_utc(e.week, e.tow) is None
     assert e.leap_s is None and not e.leap_s_valid and e.time_utc is None
-    r = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", str(bare), "--format", "nmea", "-q"],
+    r = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", str(later), "--format", "nmea", "-q"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.split(",")[1] == "", r.stdout[:80]  # RMC without a time
+
+
+def test_the_order_of_navigation_files_does_not_pick_the_set(tmp_path):
+    """Found in review: a far set of one file (G02 toe 16:00, 1.5 h from the epoch) filled the
+    satellite before the next file's near one (14:00) was offered, which was then refused as
+    older. Every file's own window is loaded first, then the fallback: the near set wins in
+    either order."""
+    from skyvis.replay import NAV_RELOAD_S, _load_nav
+
+    far = ROOT / "tests" / "data" / "f9p_multignss_rawx_sfrbx_75s.nav"
+    lines = far.read_text().splitlines(keepends=True)
+    end = next(i for i, line in enumerate(lines) if "END OF HEADER" in line) + 1
+    g02 = next(i for i, line in enumerate(lines) if line.startswith("G02 "))
+    record = lines[g02:g02 + 8]
+    record[0] = record[0].replace("2026 04 13 16 00 00", "2026 04 13 14 00 00")
+    record[1] = record[1].replace(" .890000000000D+02", " .880000000000D+02", 1)  # IODE
+    record[3] = record[3].replace(" .144000000000D+06", " .136800000000D+06", 1)  # toe
+    record[6] = record[6].replace(" .890000000000D+02", " .880000000000D+02")  # IODC
+    near = tmp_path / "near.nav"
+    near.write_text("".join(lines[:end] + record))
+    first = next(e for e in skyvis.replay(BUNDLED_LOG) if e.week)
+    centre = first.week * 604800.0 + first.tow + NAV_RELOAD_S / 2
+    rx = [3.8e6, -1.5e5, 5.1e6]  # near the log's site (Manchester)
+
+    def g02_position(files):
+        engine = skyvis.Engine(positioning=False)
+        _load_nav(engine, files, centre)
+        pred = engine.predict_satellites(first.week, first.tow, rx, systems="G")
+        return next(p["pos_m"] for p in pred if p["sv_id"] == 2)
+
+    alone = g02_position([near])
+    np.testing.assert_allclose(g02_position([far, near]), alone, atol=1e-3)
+    np.testing.assert_allclose(g02_position([near, far]), alone, atol=1e-3)
+    assert np.linalg.norm(g02_position([far]) - alone) > 1.0  # the far set is another orbit fit
+
+
+def test_leap_second_table_at_its_steps():
+    # GPS − UTC from IERS Bulletin C around three of its steps: 13 s from 1999-01-01, 17 s from
+    # 2015-07-01, 18 s from 2017-01-01 (UTC; GPS time is that many seconds ahead).
+    from skyvis.gpstime import gps_minus_utc, utc_to_gps
+
+    for utc, before, after in (((1999, 1, 1), 12, 13), ((2015, 7, 1), 16, 17), ((2017, 1, 1), 17, 18)):
+        step = dt.datetime(*utc)
+        assert gps_minus_utc(*utc_to_gps(step - dt.timedelta(seconds=1), before)) == before
+        assert gps_minus_utc(*utc_to_gps(step, after)) == after
+    assert gps_minus_utc(0, 100.0) == 0

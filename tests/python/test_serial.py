@@ -82,3 +82,55 @@ def test_serial_missing_port_is_one_line_error():
     assert proc.returncode == 2
     err = proc.stderr.decode()
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def _serial_run(tmp_path, data: bytes, *args) -> list[dict]:
+    """The log written at once into a pty; skyvis-stream on the other end until the port goes."""
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    out = tmp_path / f"serial{len(list(tmp_path.iterdir()))}.jsonl"
+    cli = subprocess.Popen([sys.executable, "-m", "skyvis.cli.stream", os.ttyname(slave), "--timeout", "0.2",
+                            "--reconnect-timeout", "1", "-q", "-o", str(out), *args],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        time.sleep(1.5)
+        for k in range(0, len(data), 4096):
+            os.write(master, data[k:k + 4096])
+            time.sleep(0.005)
+        time.sleep(1.5)
+        os.close(slave)
+        os.close(master)
+        _out, err = cli.communicate(timeout=30)
+    finally:
+        if cli.poll() is None:
+            cli.kill()
+    assert cli.returncode == 1 and "Traceback" not in err.decode(), err.decode()
+    return [json.loads(line) for line in out.read_text().splitlines()]
+
+
+def test_a_navigation_file_later_than_the_log_does_not_lock_out_its_own_sets(tmp_path):
+    """Found in review: on a serial port --nav loaded every set, so sets broadcast later than the
+    receiver's time (here G01 and G02 at 22:00 for a 14:28 log) refused the receiver's own as
+    older and the two satellites were never used. The port now loads the sets nearest the
+    computer's clock: a replayed log of another day takes none, and runs as without the file."""
+    nav = (BUNDLED_LOG.with_suffix(".nav")).read_text().splitlines(keepends=True)
+    late = []
+    for k, line in enumerate(nav):
+        if line.startswith(("G01 2026 04 13 16 00 00", "G02 2026 04 13 16 00 00")):
+            line = line.replace(" 16 00 00", " 22 00 00")
+        if k > 0 and nav[k - 3][:3] in ("G01", "G02") and nav[k - 3][4:20] == "2026 04 13 16 00":
+            line = line.replace(" .144000000000D+06", " .165600000000D+06", 1)  # toe: Monday 22:00
+        late.append(line)
+    late_nav = tmp_path / "late.nav"
+    late_nav.write_text("".join(late))
+    assert late_nav.read_text().count(" 22 00 00") == 2 and late_nav.read_text().count(".165600000000D+06") == 2
+    data = read_bytes(BUNDLED_LOG)
+
+    def used_g01_g02(records):
+        return sum(any(s["gnss"] == "GPS" and s["sv"] in (1, 2) and s["used"] for s in r["sats"]) for r in records)
+
+    plain = _serial_run(tmp_path, data)
+    with_nav = _serial_run(tmp_path, data, "--nav", str(late_nav))
+    assert len(plain) == len(with_nav) == 75
+    assert used_g01_g02(plain) > 20
+    assert used_g01_g02(with_nav) == used_g01_g02(plain)

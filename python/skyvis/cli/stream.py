@@ -8,6 +8,7 @@ arguments (missing path, directory, no UBX frames, unreadable file); 130 interru
 from __future__ import annotations
 
 import argparse
+import datetime as _dt
 import io
 import os
 import re
@@ -88,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "per signal), nmea (GGA+GSA+GSV+RMC), summary (default jsonl)")
     p.add_argument("--nav", nargs="+", action="extend", metavar="FILE", default=[],
                    help="RINEX 3 navigation files: the sets nearest each epoch are used (a serial port: "
-                        "the newest of each satellite); repeatable")
+                        "those nearest the computer's clock); repeatable")
     p.add_argument("--mode", choices=MODES, default="wls", help="solver: ls (equal weights), wls (default) or wls-ne (WLS without the satellites classified NLOS)")
     p.add_argument("--weighting", choices=WEIGHTINGS,
                    help="WLS weights: cn0-elevation (Realini & Reguzzoni, default) or elevation (RTKLIB model)")
@@ -449,8 +450,15 @@ def run(args: argparse.Namespace) -> int:
     if not serial_mode and not args.no_progress and args.source != "-" and sys.stderr.isatty():
         progress = Progress()
     if serial_mode:
+        # A live receiver's epochs are now: the sets nearest the computer's clock (every set
+        # would leave sets later than a replayed log's time, which refuse its own as older).
+        from skyvis.gpstime import gps_minus_utc, utc_to_gps
+
+        now = _dt.datetime.now(_dt.timezone.utc)
+        week, tow = utc_to_gps(now, 18)
+        week, tow = utc_to_gps(now, gps_minus_utc(week, tow) or 18)
         for path in args.nav:
-            engine.load_rinex_nav(path)
+            engine.load_rinex_nav(path, centre=(week, tow))
         epochs = open_serial(
             args.source, args.baudrate or DEFAULT_BAUDRATE, timeout=args.timeout, reconnect_s=args.reconnect_timeout,
             engine=engine, on_event=lambda msg: sys.stderr.write(f"{PROG}: {msg}\n"),
