@@ -130,9 +130,9 @@ def replay(
     # own sets stay unless a file has newer ones).
     centre = None if first is None else first[0] * 604800.0 + first[1] + NAV_RELOAD_S / 2
     if centre is not None or not nav:
-        _load_nav(engine, nav, centre)
+        load_nav_files(engine, nav, centre)
     else:
-        _load_nav(Engine(positioning=False), nav, None)  # a bad file fails before the input is read
+        load_nav_files(Engine(positioning=False), nav, None)  # a bad file fails before the input is read
     with open_source(source) as src:
         chunks: Iterable[bytes] = iter(lambda: src.read(CHUNK_SIZE), b"")
         if nav and centre is None:
@@ -149,7 +149,7 @@ def replay(
                     break
                 if size >= MAX_BYTES_BEFORE_FIRST_EPOCH:
                     break  # no epoch in sight: every set, as before
-            _load_nav(engine, nav, centre)  # centre None: no epoch (yet)
+            load_nav_files(engine, nav, centre)  # centre None: no epoch (yet)
             chunks = itertools.chain(read, chunks)
         for chunk in chunks:
             epochs = engine.feed(chunk)
@@ -162,7 +162,7 @@ def replay(
             t = next((e.week * 604800.0 + e.tow for e in reversed(epochs) if e.week), None)
             if nav and centre is not None and t is not None and abs(t - centre) > NAV_RELOAD_S / 2:
                 centre = t + NAV_RELOAD_S / 2
-                _load_nav(engine, nav, centre)
+                load_nav_files(engine, nav, centre)
         yield from engine.flush()
         if src.cut is not None:  # the frames before the damage were kept, as for a plain file
             engine.input_damage[src.name] = {"gzip_stream_ended_early": 1}
@@ -181,7 +181,7 @@ NAV_RELOAD_S = 600.0
 MAX_BYTES_BEFORE_FIRST_EPOCH = 8 << 20
 
 
-def _load_nav(engine: Engine, nav: list, centre_s: Optional[float]) -> None:
+def load_nav_files(engine: Engine, nav: Sequence, centre_s: Optional[float]) -> None:
     """Load the navigation files' sets nearest centre_s (GPS seconds; None: every set): every
     file's own window first, then the fallback for satellites still without a set, so the order
     of the files does not matter."""
@@ -200,7 +200,7 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     runs out of valid ephemerides."""
     from skyvis import rinex_obs
 
-    _load_nav(engine, nav, None)  # fail early on a bad navigation file
+    load_nav_files(engine, nav, None)  # fail early on a bad navigation file
     centre = None
     with rinex_obs.read_obs(source) as reader:
         # RINEX epochs are GPS time with no receiver leap second: take the observation or
@@ -215,7 +215,7 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
                 if nav and (centre is None or abs(t - centre) > NAV_RELOAD_S):
                     centre = t + NAV_RELOAD_S / 2
                     engine.clear_ephemerides()
-                    _load_nav(engine, nav, centre)
+                    load_nav_files(engine, nav, centre)
                 leap = header_leap if header_leap is not None else gps_minus_utc(epoch.week, epoch.tow)
                 for e in engine.process_measurements(epoch.week, epoch.tow, epoch.meas):
                     yield dataclasses.replace(e, leap_s=leap, leap_s_valid=leap is not None)

@@ -644,7 +644,7 @@ def test_the_order_of_navigation_files_does_not_pick_the_set(tmp_path):
     satellite before the next file's near one (14:00) was offered, which was then refused as
     older. Every file's own window is loaded first, then the fallback: the near set wins in
     either order."""
-    from skyvis.replay import NAV_RELOAD_S, _load_nav
+    from skyvis.replay import NAV_RELOAD_S, load_nav_files
 
     far = ROOT / "tests" / "data" / "f9p_multignss_rawx_sfrbx_75s.nav"
     lines = far.read_text().splitlines(keepends=True)
@@ -663,7 +663,7 @@ def test_the_order_of_navigation_files_does_not_pick_the_set(tmp_path):
 
     def g02_position(files):
         engine = skyvis.Engine(positioning=False)
-        _load_nav(engine, files, centre)
+        load_nav_files(engine, files, centre)
         pred = engine.predict_satellites(first.week, first.tow, rx, systems="G")
         return next(p["pos_m"] for p in pred if p["sv_id"] == 2)
 

@@ -453,12 +453,12 @@ def run(args: argparse.Namespace) -> int:
         # A live receiver's epochs are now: the sets nearest the computer's clock (every set
         # would leave sets later than a replayed log's time, which refuse its own as older).
         from skyvis.gpstime import gps_minus_utc, utc_to_gps
+        from skyvis.replay import load_nav_files
 
         now = _dt.datetime.now(_dt.timezone.utc)
         week, tow = utc_to_gps(now, 18)
         week, tow = utc_to_gps(now, gps_minus_utc(week, tow) or 18)
-        for path in args.nav:
-            engine.load_rinex_nav(path, centre=(week, tow))
+        load_nav_files(engine, args.nav, week * 604800.0 + tow)
         epochs = open_serial(
             args.source, args.baudrate or DEFAULT_BAUDRATE, timeout=args.timeout, reconnect_s=args.reconnect_timeout,
             engine=engine, on_event=lambda msg: sys.stderr.write(f"{PROG}: {msg}\n"),
