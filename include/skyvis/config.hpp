@@ -160,8 +160,9 @@ constexpr std::size_t kMaxSkymaskPoints = SKYVIS_MAX_SKYMASK_POINTS;
 constexpr std::size_t kSkymaskBins = 360;
 /// Per-satellite lookup tables of an epoch (satellite table, classifier, WLS-NE counts) are
 /// indexed by u-blox gnssId × svId: gnssId 0–7, svId 0–63, every navigation system's numbers.
-/// Not a capacity of the input: SBAS (PRN 120–158, no navigation use here) and an unknown
-/// GLONASS slot (255) stay in the measurements and outputs but get no satellite-table row.
+/// Not a capacity of the input: SBAS PRNs (120–158, no navigation use here) lie beyond these
+/// tables and get their satellite-table row without them (tracked, no az/el); an unknown
+/// GLONASS slot (255) stays in the measurements only.
 constexpr std::size_t kSatTableGnssIds = 8;
 constexpr std::size_t kSatTableSvIds = 64;
 

@@ -33,6 +33,8 @@ constexpr double kCodeBiasSigma_m = 0.3;    ///< uncalibrated code biases
 constexpr double kGlonassNoiseFactor = 1.5;
 constexpr std::size_t kNumGnssIds = kSatTableGnssIds;  // u-blox gnssId × svId lookup tables
 constexpr std::size_t kMaxSvId = kSatTableSvIds;
+constexpr std::uint8_t kGnssSbas = 1;  // u-blox gnssId
+constexpr std::uint8_t kSbasFirstPrn = 120, kSbasLastPrn = 158;
 
 /// Primary (single-frequency) signal of each system, u-blox sigId (ubx/signals.hpp).
 bool is_primary_signal(std::uint8_t gnss_id, std::uint8_t sig_id) {
@@ -450,6 +452,7 @@ void PositionStage::write_measurements(EpochResult& epoch, const double* rx_ecef
     m.used = solver_out_.used[k] ? 1 : 0;
   }
   bool listed[kNumGnssIds][kMaxSvId] = {};
+  bool listed_sbas[kSbasLastPrn - kSbasFirstPrn + 1] = {};
   for (std::size_t i = 0; i < epoch.meas.size(); ++i) {
     Measurement& m = epoch.meas[i];
     const bool in_table = m.gnss_id < kNumGnssIds && m.sv_id < kMaxSvId;
@@ -462,9 +465,14 @@ void PositionStage::write_measurements(EpochResult& epoch, const double* rx_ecef
         m.elevation_deg = static_cast<float>(el);
       }
     }
-    // Outside the lookup tables (SBAS, svId 255): in the measurements, not in the table.
-    if (!in_table || listed[m.gnss_id][m.sv_id]) continue;
-    listed[m.gnss_id][m.sv_id] = true;
+    // SBAS PRNs lie beyond the gnssId × svId tables, but no SBAS satellite solves here (no
+    // ephemeris): its row only needs its own de-duplication. An unknown GLONASS slot (255) stays
+    // in the measurements only.
+    const bool sbas = m.gnss_id == kGnssSbas && m.sv_id >= kSbasFirstPrn && m.sv_id <= kSbasLastPrn;
+    if (!in_table && !sbas) continue;
+    bool& seen = in_table ? listed[m.gnss_id][m.sv_id] : listed_sbas[m.sv_id - kSbasFirstPrn];
+    if (seen) continue;
+    seen = true;
     SatelliteRow row;
     row.gnss_id = m.gnss_id;
     row.sv_id = m.sv_id;

@@ -137,3 +137,27 @@ def test_comparison_detects_a_wrong_field():
     mine["fields"]["recStat"] ^= 0x02  # clkReset bit
     with pytest.raises(AssertionError):
         compare_message("RXM-RAWX", expected, mine["fields"], "changed")
+
+
+def test_tracked_sbas_satellites_have_rows_as_pyubx2_reads_them():
+    # Found in review: SBAS PRNs (120–158) lie beyond the gnssId × svId tables and were in
+    # `meas` only, so sats, csv and GSV lost them. Every epoch's SBAS rows are now the SBAS
+    # svIds pyubx2 reads in that epoch's RXM-RAWX, tracked and without az/el.
+    import skyvis
+    from conftest import SHARED_UBX
+
+    path = SHARED_UBX / "neo_m8t_rawx_39s.ubx"
+    if not path.exists():
+        pytest.skip("../shared/data absent")
+    expected = []
+    for msg in pyubx2_messages(read_bytes(path)):
+        if msg.identity == "RXM-RAWX":
+            expected.append(sorted({getattr(msg, f"svId_{k:02d}") for k in range(1, msg.numMeas + 1)
+                                    if getattr(msg, f"gnssId_{k:02d}") == 1}))
+    got = []
+    for e in skyvis.replay(path):
+        rows = e.sats[e.sats["gnss_id"] == 1]
+        assert all(rows["tracked"] == 1) and not rows["has_ephemeris"].any()
+        assert all(not math.isfinite(v) for v in rows["elevation_deg"])
+        got.append(sorted(int(v) for v in rows["sv_id"]))
+    assert got == expected and sum(map(len, got)) > 50
