@@ -289,6 +289,16 @@ py::list to_list(CollectingSink& sink) {
 
 }  // namespace
 
+/// Satellites of u-blox gnssId `gnss` with a stored ephemeris set.
+int stored_sets(const nav::EphemerisStore& store, std::uint8_t gnss) {
+  int n = 0;
+  for (int sv = 1; sv < 64; ++sv) {
+    const auto s = static_cast<std::uint8_t>(sv);
+    n += (gnss == 6 ? store.latest_glonass(s) != nullptr : store.latest(gnss, s) != nullptr) ? 1 : 0;
+  }
+  return n;
+}
+
 /// The engine's answer to a call from inside its own epoch processing (a side input's callback).
 constexpr const char* kBusy = "the engine is busy with an epoch: not from inside its side-input callback";
 
@@ -434,14 +444,8 @@ void bind_engine(py::module_& m) {
             const double limit[nav::kNumNavSystems] = {lim.gps_min_half_fit_s, lim.qzss_min_half_fit_s,
                                                        lim.galileo_max_age_s, lim.beidou_max_age_s,
                                                        lim.glonass_max_age_s};
-            const auto count = [](const nav::EphemerisStore& e, std::size_t sys) {
-              static constexpr std::uint8_t kGnss[nav::kNumNavSystems] = {0, 5, 2, 3, 6};
-              int n = 0;
-              for (int sv = 1; sv < 64; ++sv)
-                n += sys == 4 ? e.latest_glonass(static_cast<std::uint8_t>(sv)) != nullptr
-                              : e.latest(kGnss[sys], static_cast<std::uint8_t>(sv)) != nullptr;
-              return n;
-            };
+            static constexpr std::uint8_t kGnss[nav::kNumNavSystems] = {0, 5, 2, 3, 6};  // NavSystem order
+            const auto count = [](const nav::EphemerisStore& e, std::size_t sys) { return stored_sets(e, kGnss[sys]); };
             int before[nav::kNumNavSystems];
             for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) before[i] = count(self.ephemerides(), i);
             auto scratch = std::make_unique<nav::EphemerisStore>();
@@ -487,16 +491,9 @@ void bind_engine(py::module_& m) {
       .def("ephemeris_count",
            [](const Engine& self) {
              py::dict d;
-             const nav::EphemerisStore& st = self.ephemerides();
-             const std::pair<const char*, std::uint8_t> systems[] = {{"GPS", 0}, {"Galileo", 2}, {"BeiDou", 3}, {"QZSS", 5}};
-             for (const auto& [name, g] : systems) {
-               int n = 0;
-               for (int sv = 1; sv < 64; ++sv) n += st.latest(g, static_cast<std::uint8_t>(sv)) != nullptr;
-               d[name] = n;
-             }
-             int n = 0;
-             for (int sv = 1; sv < 64; ++sv) n += st.latest_glonass(static_cast<std::uint8_t>(sv)) != nullptr;
-             d["GLONASS"] = n;
+             const std::pair<const char*, std::uint8_t> systems[] = {
+                 {"GPS", 0}, {"Galileo", 2}, {"BeiDou", 3}, {"QZSS", 5}, {"GLONASS", 6}};
+             for (const auto& [name, g] : systems) d[name] = stored_sets(self.ephemerides(), g);
              return d;
            })
       .def(
