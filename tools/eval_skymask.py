@@ -18,7 +18,10 @@ the 2024 GNSS element sets at --tle-time, visibility against the true skymask):
      boundary's bounds when full);
   4. GNSS only, single epoch, C/N0 and SVM classification: the simulated UBX log replayed by the
      engine, points = its labelled satellite table (what the engine's skymask stage takes);
-  5. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
+  5. what the labels leave open, per configuration: the interval the points within ±5° / ±15°
+     bound the boundary to at each azimuth, its width and how often the truth lies outside it
+     (the information an estimate from binary labels starts from);
+  6. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
      middle and highest true visibility (k random satellites flipped, `--runs` runs per level).
 """
 from __future__ import annotations
@@ -62,12 +65,38 @@ class Location:
         self.mask = np.array(self.epochs[0]["skymask"], float)
 
 
+# Half widths [deg] of the azimuth neighbourhoods in the "what the labels leave open" table.
+OPEN_HALF_WIDTHS = (5.0, 15.0)
+
+
+def label_interval(az, el, los, half_width_deg: float):
+    """Per azimuth of the skymask grid (element i at i + 1°): the interval binary labels leave for
+    the boundary there, from the points within ±half_width_deg — above the highest NLOS point
+    (0° without one) and below the lowest LOS point (90° without one). Returns (low, high)."""
+    grid = np.arange(1.0, 361.0)
+    near = np.abs((grid[:, None] - np.asarray(az, float)[None, :] + 180.0) % 360.0 - 180.0) <= half_width_deg
+    el = np.asarray(el, float)[None, :]
+    los = np.asarray(los, bool)[None, :]
+    low = np.where(near & ~los, el, 0.0).max(axis=1, initial=0.0)
+    high = np.where(near & los, el, 90.0).min(axis=1, initial=90.0)
+    return low, high
+
+
 def score(loc: Location, point_sets, sm) -> Optional[dict]:
-    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}; None when no
-    epoch had a labelled satellite (the engine labels nothing before its first position)."""
+    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}, and under
+    "open" {half width: (mean interval width °, share of azimuths with the truth outside it)}
+    (label_interval, averaged over the estimates); None when no epoch had a labelled satellite
+    (the engine labels nothing before its first position)."""
     if not point_sets:
         return None
     out = {}
+    opened = {w: [] for w in OPEN_HALF_WIDTHS}
+    for az, el, los in point_sets:
+        for w in OPEN_HALF_WIDTHS:
+            low, high = label_interval(az, el, los, w)
+            outside = (loc.mask < low) | (loc.mask > high)
+            opened[w].append((float(np.mean(np.clip(high - low, 0.0, None))), float(np.mean(outside))))
+    out["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
     for m in METHODS:
         vis, dels = [], []
         for az, el, los in point_sets:
@@ -87,6 +116,7 @@ def print_table(title: str, locs, results, sm) -> dict:
     print("|---|---:|" + "---:|---:|---:|" * len(METHODS))
     errs = {m: [] for m in METHODS}
     dels = {m: [] for m in METHODS}
+    opened = {w: [] for w in OPEN_HALF_WIDTHS}
     missing = []
     for loc, res in zip(locs, results):
         tv = sm.sky_visibility(loc.mask)
@@ -94,6 +124,8 @@ def print_table(title: str, locs, results, sm) -> dict:
             missing.append(loc.name)
             print(f"| {loc.name} | {tv * 100:.1f} | " + " | ".join("— | — | —" for _ in METHODS) + " |")
             continue
+        for w in OPEN_HALF_WIDTHS:
+            opened[w].append(res["open"][w])
         cells = []
         for m in METHODS:
             vis, d = res[m]
@@ -110,7 +142,9 @@ def print_table(title: str, locs, results, sm) -> dict:
     if missing:
         print(f"\nNo estimate at {', '.join(missing)} (no labelled satellite in any evaluated epoch); "
               "the means are over the other locations.")
-    return {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
+    means = {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
+    means["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
+    return means
 
 
 def tle_points(loc: Location, epoch: dict, sats, start_s: float, max_points: Optional[int] = None):
@@ -281,6 +315,18 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
     print("|---|" + "---:|" * len(METHODS))
     for name, row in summary.items():
         print(f"| {name} | " + " | ".join(f"{row[m][0]:.1f} / {row[m][1]:.1f}" for m in METHODS) + " |")
+
+    print("\n### What the labels leave open: mean over locations\n")
+    print("Per azimuth, the interval binary labels leave for the boundary from the points within ±h: "
+          "above the highest NLOS, below the lowest LOS (0° / 90° without one). Its mean width, and the "
+          "share of azimuths where the true skymask lies outside it (where the points within ±h "
+          "mislead a local rule). An estimator's |Δel| below the width's half comes from what it "
+          "assumes of the skyline between the points.\n")
+    print("| configuration | " + " | ".join(f"±{w:g}° width ° / truth outside %" for w in OPEN_HALF_WIDTHS) + " |")
+    print("|---|" + "---:|" * len(OPEN_HALF_WIDTHS))
+    for name, row in summary.items():
+        print(f"| {name} | " + " | ".join(f"{row['open'][w][0]:.1f} / {row['open'][w][1] * 100:.0f}"
+                                          for w in OPEN_HALF_WIDTHS) + " |")
 
     if args.runs > 0:
         sensitivity(locs, sm, args.runs)

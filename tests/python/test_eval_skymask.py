@@ -78,6 +78,36 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
     d = np.concatenate(dels)
     assert [float(x) for x in cells[10].split("/")] == pytest.approx([d.mean(), d.std(), d.max()], abs=0.06)
     assert re.search(r"\| \*\*mean\*\* \|", r.stdout)
+    # The labels-leave-open row of table 1, from the same satellites by a loop written here.
+    open_rows = r.stdout.split("### What the labels leave open")[1]
+    row = next(line for line in open_rows.splitlines() if line.startswith("| GNSS (simulated"))
+    printed = [[float(x) for x in c.split("/")] for c in row.strip("|").split("|")[1:]]
+    for (width, outside), h in zip(printed, (5.0, 15.0)):
+        widths, outs = [], []
+        for e in epochs:
+            sats = [x for x in e["sats"] if x["el"] > 0.0]
+            for i in range(360):
+                near = [x for x in sats if abs((x["az"] - (i + 1) + 180.0) % 360.0 - 180.0) <= h]
+                lo = max([x["el"] for x in near if x["state"] != "LOS"], default=0.0)
+                hi = min([x["el"] for x in near if x["state"] == "LOS"], default=90.0)
+                widths.append(max(hi - lo, 0.0))
+                outs.append(not lo <= mask[i] <= hi)
+        assert width == pytest.approx(np.mean(widths), abs=0.06), h
+        assert outside == pytest.approx(100 * np.mean(outs), abs=0.6), h
+
+
+def test_label_interval_on_a_hand_made_sky():
+    sys.path.insert(0, str(ROOT / "tools"))
+    import eval_skymask
+
+    # LOS at 100° / 40°, NLOS at 103° / 20° and at 358° / 30° (wrapping to 2°)
+    az, el, los = [100.0, 103.0, 358.0], [40.0, 20.0, 30.0], [True, False, False]
+    low, high = eval_skymask.label_interval(az, el, los, 5.0)
+    assert (low[99], high[99]) == (20.0, 40.0)    # 100°: both in reach
+    assert (low[94], high[94]) == (0.0, 40.0)     # 95°: the LOS only
+    assert (low[107], high[107]) == (20.0, 90.0)  # 108°: the NLOS only
+    assert (low[1], high[1]) == (30.0, 90.0)      # 2°: across north
+    assert (low[199], high[199]) == (0.0, 90.0)   # 200°: nothing
 
 
 @pytest.mark.parametrize("bad", [["--every", "0"], ["--leo-every", "0"], ["--boundary-bin", "1"], ["--tle-max", "0"],
