@@ -20,7 +20,8 @@ the 2024 GNSS element sets at --tle-time, visibility against the true skymask):
      engine, points = its labelled satellite table (what the engine's skymask stage takes);
   5. what the labels leave open, per configuration: the interval the points within ±5° / ±15°
      bound the boundary to at each azimuth, its width and how often the truth lies outside it
-     (the information an estimate from binary labels starts from);
+     (the information an estimate from binary labels starts from), beside the error of the true
+     skymask sampled at the points' azimuths (what azimuth coverage alone would allow);
   6. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
      middle and highest true visibility (k random satellites flipped, `--runs` runs per level).
 """
@@ -82,21 +83,35 @@ def label_interval(az, el, los, half_width_deg: float):
     return low, high
 
 
+def sampled_truth(mask, az):
+    """The true skymask known exactly at the points' azimuths and linearly interpolated between
+    them (circularly): what azimuth coverage alone would allow, with more than one bit a point."""
+    grid = np.arange(1.0, 361.0)
+    a = np.unique(np.mod(np.asarray(az, float), 360.0))
+    if a.size == 0:
+        return np.full(360, np.nan)
+    return np.interp(grid, a, np.interp(a, grid, mask, period=360.0), period=360.0)
+
+
 def score(loc: Location, point_sets, sm) -> Optional[dict]:
     """{method: (visibility per estimate, |Δel| of every estimate concatenated)}, and under
     "open" {half width: (mean interval width °, share of azimuths with the truth outside it)}
-    (label_interval, averaged over the estimates); None when no epoch had a labelled satellite
-    (the engine labels nothing before its first position)."""
+    (label_interval, averaged over the estimates) and "sampled" (mean |Δel| ° of sampled_truth);
+    None when no epoch had a labelled satellite (the engine labels nothing before its first
+    position)."""
     if not point_sets:
         return None
     out = {}
     opened = {w: [] for w in OPEN_HALF_WIDTHS}
+    sampled = []
     for az, el, los in point_sets:
+        sampled.append(float(np.mean(np.abs(sampled_truth(loc.mask, az) - loc.mask))))
         for w in OPEN_HALF_WIDTHS:
             low, high = label_interval(az, el, los, w)
             outside = (loc.mask < low) | (loc.mask > high)
             opened[w].append((float(np.mean(np.clip(high - low, 0.0, None))), float(np.mean(outside))))
     out["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
+    out["sampled"] = float(np.mean(sampled))
     for m in METHODS:
         vis, dels = [], []
         for az, el, los in point_sets:
@@ -117,6 +132,7 @@ def print_table(title: str, locs, results, sm) -> dict:
     errs = {m: [] for m in METHODS}
     dels = {m: [] for m in METHODS}
     opened = {w: [] for w in OPEN_HALF_WIDTHS}
+    sampled = []
     missing = []
     for loc, res in zip(locs, results):
         tv = sm.sky_visibility(loc.mask)
@@ -126,6 +142,7 @@ def print_table(title: str, locs, results, sm) -> dict:
             continue
         for w in OPEN_HALF_WIDTHS:
             opened[w].append(res["open"][w])
+        sampled.append(res["sampled"])
         cells = []
         for m in METHODS:
             vis, d = res[m]
@@ -144,6 +161,7 @@ def print_table(title: str, locs, results, sm) -> dict:
               "the means are over the other locations.")
     means = {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
     means["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
+    means["sampled"] = float(np.mean(sampled))
     return means
 
 
@@ -321,12 +339,15 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
           "above the highest NLOS, below the lowest LOS (0° / 90° without one). Its mean width, and the "
           "share of azimuths where the true skymask lies outside it (where the points within ±h "
           "mislead a local rule). An estimator's |Δel| below the width's half comes from what it "
-          "assumes of the skyline between the points.\n")
-    print("| configuration | " + " | ".join(f"±{w:g}° width ° / truth outside %" for w in OPEN_HALF_WIDTHS) + " |")
-    print("|---|" + "---:|" * len(OPEN_HALF_WIDTHS))
+          "assumes of the skyline between the points. Last column: the |Δel| of the true skymask known "
+          "exactly at the points' azimuths and interpolated linearly between them — what azimuth "
+          "coverage alone would allow.\n")
+    print("| configuration | " + " | ".join(f"±{w:g}° width ° / truth outside %" for w in OPEN_HALF_WIDTHS)
+          + " | truth at the points' azimuths \\|Δel\\| ° |")
+    print("|---|" + "---:|" * (len(OPEN_HALF_WIDTHS) + 1))
     for name, row in summary.items():
         print(f"| {name} | " + " | ".join(f"{row['open'][w][0]:.1f} / {row['open'][w][1] * 100:.0f}"
-                                          for w in OPEN_HALF_WIDTHS) + " |")
+                                          for w in OPEN_HALF_WIDTHS) + f" | {row['sampled']:.1f} |")
 
     if args.runs > 0:
         sensitivity(locs, sm, args.runs)

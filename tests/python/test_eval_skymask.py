@@ -81,7 +81,20 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
     # The labels-leave-open row of table 1, from the same satellites by a loop written here.
     open_rows = r.stdout.split("### What the labels leave open")[1]
     row = next(line for line in open_rows.splitlines() if line.startswith("| GNSS (simulated"))
-    printed = [[float(x) for x in c.split("/")] for c in row.strip("|").split("|")[1:]]
+    cells = row.strip("|").split("|")[1:]
+    printed = [[float(x) for x in c.split("/")] for c in cells[:2]]
+    # the truth known at the satellites' azimuths: between the two nearest azimuths either side
+    errs = []
+    for e in epochs:
+        azs = sorted({x["az"] % 360.0 for x in e["sats"] if x["el"] > 0.0})
+        at = [np.interp(a, np.arange(1.0, 361.0), mask, period=360.0) for a in azs]
+        for i in range(360):
+            g = float(i + 1)
+            k = sum(a <= g for a in azs)  # azs[k - 1] <= g < azs[k], around the circle
+            before, vb = (azs[k - 1], at[k - 1]) if k > 0 else (azs[-1] - 360.0, at[-1])
+            after, va = (azs[k], at[k]) if k < len(azs) else (azs[0] + 360.0, at[0])
+            errs.append(abs(vb + (va - vb) * (g - before) / (after - before) - mask[i]))
+    assert float(cells[2]) == pytest.approx(np.mean(errs), abs=0.06)
     for (width, outside), h in zip(printed, (5.0, 15.0)):
         widths, outs = [], []
         for e in epochs:
