@@ -262,16 +262,19 @@ class PySkyPointSource final : public skymask::SkyPointSource {
     py::object got = fn_(week, tow_s, pos);
     if (got.is_none()) return;
     auto t = got.cast<py::tuple>();
-    if (t.size() != 3) throw py::value_error("sky point source must return (az_deg, el_deg, los)");
+    if (t.size() != 3) throw py::value_error("it must return (az_deg, el_deg, los) or None");
     auto az = py::array_t<float, py::array::forcecast>(t[0]);
     auto el = py::array_t<float, py::array::forcecast>(t[1]);
-    auto los = py::array_t<bool, py::array::forcecast>(t[2]);
+    // los as numbers, so that 0.5 or 7 is refused rather than cast to True (as estimate() does).
+    auto los = py::array_t<double, py::array::forcecast>(t[2]);
     if (az.size() != el.size() || az.size() != los.size())
-      throw py::value_error("sky point source: az_deg, el_deg and los differ in length");
+      throw py::value_error("az_deg, el_deg and los differ in length");
     for (py::ssize_t i = 0; i < az.size(); ++i) {
-      skymask::SkyPoint p{az.data()[i], el.data()[i], los.data()[i]};
+      const double v = los.data()[i];
+      if (v != 0.0 && v != 1.0) throw py::value_error("los must be boolean (True = LOS, False = NLOS)");
+      skymask::SkyPoint p{az.data()[i], el.data()[i], v == 1.0};
       if (skymask::normalise_points(&p, 1, &p, 1) != Status::Ok)
-        throw py::value_error("sky point source: non-finite or out-of-range azimuth/elevation");
+        throw py::value_error("non-finite or out-of-range azimuth/elevation");
       (void)into.add_point(p);
     }
   }
@@ -549,7 +552,7 @@ void bind_engine(py::module_& m) {
   m.def("message_name", [](std::uint8_t c, std::uint8_t i) -> py::object {
     const char* n = ubx::message_name(c, i);
     return n ? py::object(py::str(n)) : py::object(py::none());
-  });
+  }, py::arg("msg_class"), py::arg("msg_id"));
 }
 
 }  // namespace skyvis::bindings

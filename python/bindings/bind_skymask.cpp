@@ -135,7 +135,7 @@ void bind_skymask(py::module_& m) {
     if (mask.ndim() != 1 || mask.size() != static_cast<py::ssize_t>(kSkymaskBins))
       throw py::value_error("a skymask has 360 elements");
     return skymask::sky_visibility(mask.data());
-  });
+  }, py::arg("mask"));
   py::class_<skymask::Accumulator>(m, "SkymaskAccumulator")
       .def(py::init([](const py::dict& params) {
              auto acc = std::make_unique<skymask::Accumulator>();
@@ -154,7 +154,8 @@ void bind_skymask(py::module_& m) {
            [](skymask::Accumulator& acc, double x, double y, double z) {
              const double pos[3] = {x, y, z};
              return acc.update_position(pos);
-           })
+           },
+           py::arg("x"), py::arg("y"), py::arg("z"))
       .def("clear", &skymask::Accumulator::clear)
       .def("points",
            [](const skymask::Accumulator& acc) {

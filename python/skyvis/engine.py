@@ -9,7 +9,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from skyvis import _core
+from skyvis import _args, _core
 from skyvis.errors import SkyPointSourceError
 from skyvis.gpstime import format_utc, gps_to_utc
 
@@ -37,13 +37,32 @@ DEFAULT_SVM_MODEL = Path(__file__).with_name("data") / "los_nlos_svm.txt"
 def systems_mask(systems: str) -> int:
     """Bit mask of u-blox gnssIds from RINEX letters, e.g. "GREC" (J = QZSS)."""
     mask = 0
-    for letter in systems.upper():
+    for letter in _args.text("systems", systems).upper():
         if letter not in SYSTEM_LETTERS:
             raise ValueError(f"unknown system {letter!r} in {systems!r}: use letters of {''.join(SYSTEM_LETTERS)}")
         mask |= 1 << SYSTEM_LETTERS[letter]
     if mask == 0:
         raise ValueError("systems must name at least one of G, R, E, C, J")
     return mask
+
+
+def _per_signal_thresholds(thresholds: Optional[dict]) -> list[tuple[int, int, float]]:
+    """[(gnssId, sigId, dB-Hz)] from {(gnssId, sigId): dB-Hz}; an unknown signal or a threshold
+    outside [0, 100] dB-Hz is a ValueError (a threshold that applies to nothing is refused)."""
+    if thresholds is None:
+        return []
+    if not isinstance(thresholds, dict):
+        raise TypeError(f"cn0_thresholds must be a dict {{(gnssId, sigId): dB-Hz}}, not {type(thresholds).__name__}")
+    out = []
+    for key, value in thresholds.items():
+        if not (isinstance(key, tuple) and len(key) == 2):
+            raise TypeError(f"cn0_thresholds keys must be (gnssId, sigId) pairs, not {key!r}")
+        g = _args.whole("cn0_thresholds gnssId", key[0], 0, 255)
+        sig = _args.whole("cn0_thresholds sigId", key[1], 0, 255)
+        if _core.signal_name(g, sig) == "?":
+            raise ValueError(f"cn0_thresholds: no signal with gnssId {g}, sigId {sig}")
+        out.append((g, sig, _args.real(f"cn0_thresholds[{key!r}] [dB-Hz]", value, 0.0, 100.0)))
+    return out
 
 
 @dataclass(frozen=True)
@@ -172,21 +191,21 @@ class Engine:
             raise ValueError("skymask settings need LOS/NLOS labels: not with classifier none")
         if skymask is None:
             skymask = "off" if classifier == "none" else "spline"
-        if not (np.isfinite(cn0_threshold) and 0.0 <= cn0_threshold <= 100.0):
-            raise ValueError(f"C/N0 threshold must be in [0, 100] dB-Hz, not {cn0_threshold}")
-        per_signal = [(int(g), int(sig), float(t)) for (g, sig), t in (cn0_thresholds or {}).items()]
+        cn0_threshold = _args.real("C/N0 threshold (cn0_threshold) [dB-Hz]", cn0_threshold, 0.0, 100.0)
+        per_signal = _per_signal_thresholds(cn0_thresholds)
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
         if weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {', '.join(WEIGHTINGS)}, not {weighting!r}")
-        if not -90.0 <= elevation_mask_deg < 90.0:
-            raise ValueError(f"elevation mask must be in [-90, 90) degrees, not {elevation_mask_deg}")
-        if raim_alpha not in (1e-2, 1e-3, 1e-4):
+        elevation_mask_deg = _args.real("elevation_mask_deg", elevation_mask_deg, -90.0, 90.0, hi_open=True)
+        if _args.real("raim_alpha", raim_alpha) not in (1e-2, 1e-3, 1e-4):
             raise ValueError(f"raim_alpha must be 1e-2, 1e-3 or 1e-4, not {raim_alpha}")
-        if max_exclusions < 0:
-            raise ValueError("max_exclusions must be >= 0")
-        if not (np.isfinite(wls_ne_max_pdop) and wls_ne_max_pdop > 0.0):
-            raise ValueError(f"wls_ne_max_pdop must be a number > 0, not {wls_ne_max_pdop}")
+        max_exclusions = _args.whole("max_exclusions", max_exclusions, 0, 255)
+        wls_ne_max_pdop = _args.real("wls_ne_max_pdop", wls_ne_max_pdop, 0.0, lo_open=True)
+        for name, flag in (("raim", raim), ("ionosphere", ionosphere), ("troposphere", troposphere),
+                           ("positioning", positioning)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise TypeError(f"{name} must be True or False, not {flag!r}")
         self.options = dict(mode=mode, weighting=weighting, elevation_mask_deg=elevation_mask_deg,
                             systems=systems, raim=raim, raim_alpha=raim_alpha,
                             max_exclusions=max_exclusions, wls_ne_max_pdop=wls_ne_max_pdop, ionosphere=ionosphere,
@@ -221,9 +240,10 @@ class Engine:
             sm.check_params(method, params or {})
         spline = sm._spline_params((params or {}) if method == "spline" else {})
         svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
+        if label_margin is not None:
+            label_margin = _args.real("skymask label margin", label_margin, 0.0)
+        window_s = _args.real("skymask window_s", window_s, 0.0)
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
-        if label_margin is not None and not (np.isfinite(label_margin) and label_margin >= 0.0):
-            raise ValueError(f"skymask label margin must be a number >= 0, not {label_margin}")
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))
         if method == "svm" and self._skymask_svm_scratch is None:
@@ -234,8 +254,14 @@ class Engine:
 
     def set_sky_point_source(self, fn: Optional[Callable]) -> None:
         """Extra sky points per epoch (a side input such as LEO satellites):
-        ``fn(week, tow, rx_ecef_m or None)`` returns ``(az_deg, el_deg, los)`` arrays or None.
-        Exceptions it raises propagate out of :meth:`feed`."""
+        ``fn(week, tow, rx_ecef_m or None)`` returns ``(az_deg, el_deg, los)`` arrays (``los``
+        boolean) or None. What it raises comes out of :meth:`feed` (and :meth:`flush`,
+        :meth:`process_measurements`) after the epoch: KeyboardInterrupt, SystemExit and other
+        non-Exception classes as they are; an Exception, or a malformed return value, as
+        :class:`skyvis.errors.SkyPointSourceError` (a ValueError) with the original chained as
+        ``__cause__``. The source is not called again within that call."""
+        if fn is not None and not callable(fn):
+            raise TypeError(f"a sky point source is a callable or None, not {type(fn).__name__}")
         self._sky_source = self._core.set_sky_point_source(fn)
 
     def _check_sky_source(self) -> None:
@@ -272,6 +298,9 @@ class Engine:
 
     def feed(self, data: Any) -> list[EpochResult]:
         """Feed bytes (bytes, bytearray, memoryview, uint8 numpy array); returns completed epochs."""
+        if not (isinstance(data, (bytes, bytearray, memoryview))
+                or (isinstance(data, np.ndarray) and data.dtype == np.uint8)):
+            raise TypeError(f"feed() takes bytes, bytearray, memoryview or a uint8 array, not {type(data).__name__}")
         out = self._core.feed(data)
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
@@ -284,10 +313,17 @@ class Engine:
 
     def process_measurements(self, week: int, tow: float, meas: np.ndarray) -> list[EpochResult]:
         """Run one epoch of measurements from elsewhere (RINEX observations) through the same
-        stages; ``meas`` has dtype :data:`MEASUREMENT_DTYPE`. ValueError for a tow outside the
-        week."""
-        rows = np.ascontiguousarray(meas, dtype=MEASUREMENT_DTYPE)
-        out = self._core.process_measurements(int(week), float(tow), rows)
+        stages; ``meas`` is a 1-D array of dtype :data:`MEASUREMENT_DTYPE` (TypeError otherwise:
+        numpy would turn plain numbers into rows with every field that number). ValueError for a
+        tow outside the week."""
+        if not (isinstance(meas, np.ndarray) and meas.dtype == MEASUREMENT_DTYPE and meas.ndim == 1):
+            kind = "another structured dtype" if isinstance(meas, np.ndarray) and meas.dtype.names else None
+            got = (f"{meas.ndim}-D array of {kind or f'dtype {meas.dtype}'}" if isinstance(meas, np.ndarray)
+                   else type(meas).__name__)
+            raise TypeError(f"meas must be a 1-D array of dtype MEASUREMENT_DTYPE, not a {got}")
+        week = _args.whole("week", week, 0, 65535)
+        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0, hi_open=True)
+        out = self._core.process_measurements(week, tow, np.ascontiguousarray(meas))
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
 
@@ -339,8 +375,15 @@ class Engine:
         (week, tow): position, geometric range and range rate, clock, az/el, Klobuchar and
         Saastamoinen delays — the model the positioning stage inverts (dtype
         :data:`PREDICTION_DTYPE`)."""
-        rx = [float(v) for v in rx_ecef_m]
-        return self._core.predict_satellites(int(week), float(tow), rx, systems_mask(systems))
+        try:
+            rx = None if isinstance(rx_ecef_m, str) else np.asarray(rx_ecef_m, dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            rx = None
+        if rx is None or rx.size != 3 or not np.all(np.isfinite(rx)):
+            raise ValueError(f"rx_ecef_m must be 3 finite ECEF coordinates [m], not {rx_ecef_m!r}")
+        week = _args.whole("week", week, 0, 65535)
+        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0, hi_open=True)
+        return self._core.predict_satellites(week, tow, rx.tolist(), systems_mask(systems))
 
     def clear_ephemerides(self) -> None:
         """Forget every ephemeris (counters are kept)."""

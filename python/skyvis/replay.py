@@ -83,7 +83,7 @@ def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int,
 def replay(
     source: Union[PathLike, BinaryIO],
     *,
-    nav: Optional[Sequence[PathLike]] = None,
+    nav: Union[None, PathLike, Sequence[PathLike]] = None,
     engine: Optional[Engine] = None,
     prescan: Optional[bool] = None,
     on_error: str = "skip",
@@ -94,8 +94,9 @@ def replay(
     """Yield every epoch of a UBX log (a path, plain or gzip, "-" for stdin, or a binary file
     object) or of a RINEX 3 observation file.
 
-    nav: RINEX 3 navigation files: the sets nearest the first epoch are loaded before it, and
-        the window moves on with the epochs (the store keeps one set per satellite).
+    nav: a RINEX 3 navigation file or a list of them: the sets nearest the first epoch are
+        loaded before it, and the window moves on with the epochs (the store keeps one set per
+        satellite).
     prescan: read a UBX file's navigation data in a first pass (default: for regular files and
         for file objects that can be read twice — a regular file or BytesIO, rewound after it;
         impossible for stdin, pipes and serial ports).
@@ -106,14 +107,33 @@ def replay(
     engine_options: passed to :class:`Engine` (mode, weighting, elevation_mask_deg, systems, ...)
         when no ``engine`` is given.
     """
+    # The arguments are checked here, at the call, not at the first next() of a generator.
     if on_error not in ("skip", "raise"):
         raise ValueError(f"on_error must be 'skip' or 'raise', not {on_error!r}")
     if engine is not None and engine_options:
         raise ValueError("give either an engine or engine options, not both")
+    if prescan not in (None, True, False):
+        raise TypeError(f"prescan must be None, True or False, not {prescan!r}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be callable, not {type(progress).__name__}")
+    if isinstance(nav, (str, bytes, os.PathLike)):
+        nav = [nav]  # one file
+    nav = list(nav or ())
+    for path in nav:
+        if not isinstance(path, (str, bytes, os.PathLike)):
+            raise TypeError(f"nav must be RINEX navigation file paths, not {type(path).__name__} {path!r}")
+    if isinstance(source, io.TextIOBase):
+        raise TypeError("source is a text file object: open the log in binary mode ('rb')")
     engine = engine or Engine(**engine_options)
+    return _replay(source, nav, engine, prescan, on_error, require_frames, progress)
+
+
+def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error: str, require_frames: bool,
+            progress) -> Iterator[EpochResult]:
+    """:func:`replay` once its arguments are checked."""
     rinex = is_rinex_obs(source)
     if rinex:
-        yield from _replay_rinex(source, engine, list(nav or ()), progress)
+        yield from _replay_rinex(source, engine, nav, progress)
         return
     first = None
     rewind = _is_rewindable(source)
@@ -124,7 +144,6 @@ def replay(
         first = prescan_ephemerides(source, engine)
         if start is not None:
             source.seek(start)
-    nav = list(nav or ())
     # The store keeps one set per satellite: load the sets nearest the first epoch, then move
     # the window on with the epochs (as for RINEX observations, but without clearing: the log's
     # own sets stay unless a file has newer ones).

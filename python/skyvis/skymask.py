@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from skyvis import _core
+from skyvis import _args, _core
 
 METHODS = ("spline", "svm", "naive")
 
@@ -38,9 +38,16 @@ SVM_READOUTS = ("crossing", "p-band")
 NAIVE_DEFAULTS = dict(window_deg=15.0)
 
 
+def _numbers(name: str, values: Any) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be numbers, not {type(values).__name__}") from None
+
+
 def _points(az_deg: Any, el_deg: Any, los: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    az = np.asarray(az_deg, dtype=np.float64).ravel()
-    el = np.asarray(el_deg, dtype=np.float64).ravel()
+    az = _numbers("az_deg", az_deg)
+    el = _numbers("el_deg", el_deg)
     lo = np.asarray(los).ravel()
     if not (az.size == el.size == lo.size):
         raise ValueError(f"az_deg, el_deg and los differ in length ({az.size}, {el.size}, {lo.size})")
@@ -146,19 +153,38 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
         raise ValueError(f"{az.size} points: an estimate takes at most {_core.MAX_SKYMASK_POINTS} (the core's "
                          "fixed capacity, SKYVIS_MAX_SKYMASK_POINTS); thin them, or add them to an Accumulator, "
                          "which keeps each azimuth bin's bounds")
-    if method == "spline":
-        p = _spline_params(params)
-        mask, details = _core.skymask_spline(az, el, lo, p)
-    elif method == "svm":
-        p = _svm_params(params)
-        mask, details = _core.skymask_svm(az, el, lo, p)
-    elif method == "naive":
-        p = _naive_params(params)
-        mask, details = _core.skymask_naive(az, el, lo, **p), {}
-    else:
+    if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+    _CHECKS[method](params)  # names and types, with their own messages
+    try:
+        mask, details = _run(method, az, el, lo, params)
+    except ValueError:
+        # The points were checked above, so the core refused a parameter: name it.
+        if not params:
+            raise
+        empty = np.zeros(0, np.float32), np.zeros(0, np.float32), np.zeros(0, bool)
+        bad = []
+        for key, value in params.items():
+            try:
+                _run(method, *empty, {key: value})
+            except ValueError:
+                bad.append(f"{key}={value!r}")
+        what = ", ".join(bad) if bad else "together: " + ", ".join(f"{k}={v!r}" for k, v in params.items())
+        raise ValueError(f"{method} parameters out of range ({what})") from None
     mask = np.asarray(mask, dtype=np.float64)
     return (mask, details) if info else mask
+
+
+_CHECKS = {"spline": _spline_params, "svm": _svm_params, "naive": _naive_params}
+
+
+def _run(method: str, az: np.ndarray, el: np.ndarray, lo: np.ndarray, params: dict):
+    """The core's estimate of checked points: (mask, details)."""
+    if method == "spline":
+        return _core.skymask_spline(az, el, lo, _spline_params(params))
+    if method == "svm":
+        return _core.skymask_svm(az, el, lo, _svm_params(params))
+    return _core.skymask_naive(az, el, lo, **_naive_params(params)), {}
 
 
 #: Temporal accumulation (skymask/accumulator.hpp).
@@ -192,8 +218,7 @@ class Accumulator:
         if 0 < p["boundary_bin_deg"] < 360.0 / _core.BOUNDARY_BINS:
             raise ValueError(f"accumulator boundary_bin_deg must be 0 or >= {360.0 / _core.BOUNDARY_BINS:g}, "
                              f"not {p['boundary_bin_deg']!r}")
-        if int(p["motion_confirm"]) < 1:
-            raise ValueError(f"accumulator motion_confirm must be >= 1, not {p['motion_confirm']!r}")
+        _args.whole("accumulator motion_confirm", p["motion_confirm"], 1, 2**31 - 1)  # a C++ int
         self.params = p
         self._acc = _core.SkymaskAccumulator(p)
 
@@ -201,8 +226,7 @@ class Accumulator:
         """Adds one epoch's points at time ``t_s`` [s]. A time earlier than the last starts the
         window over (a new recording); returns True when that cleared stored points (counted in
         :attr:`time_resets`)."""
-        if not np.isfinite(t_s):
-            raise ValueError(f"t_s must be finite, not {t_s!r}")
+        t_s = _args.real("t_s", t_s)
         az, el, lo = _points(az_deg, el_deg, los)
         before = self._acc.time_resets
         self._acc.add(float(t_s), az, el, lo)
@@ -211,9 +235,9 @@ class Accumulator:
     def update_position(self, xyz_m: Any) -> bool:
         """Motion detection from a receiver position [m, any Cartesian frame]; True when it
         cleared stored points."""
-        x = np.asarray(xyz_m, dtype=np.float64).ravel()
-        if x.size != 3:
-            raise ValueError("a position has 3 coordinates")
+        x = _numbers("xyz_m", xyz_m)
+        if x.size != 3 or not np.all(np.isfinite(x)):
+            raise ValueError(f"a position has 3 finite coordinates [m], not {xyz_m!r}")
         return bool(self._acc.update_position(*x))
 
     def clear(self) -> None:
@@ -253,9 +277,12 @@ class Accumulator:
 def sky_visibility(mask: Any) -> float:
     """Fraction of the sky above the boundary: Σ (90° − b) / (90°·360°) (paper 000 eq. 8 as
     DESIGN.md corrects it)."""
-    m = np.asarray(mask, dtype=np.float64).ravel()
-    if m.size != 360:
-        raise ValueError(f"a skymask has 360 elements, got {m.size}")
+    try:
+        m = np.asarray(mask, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"a skymask is 360 numbers [deg], not {type(mask).__name__}") from None
+    if m.shape != (360,):
+        raise ValueError(f"a skymask has shape (360,), got {m.shape}")
     if not np.all(np.isfinite(m)):
         raise ValueError("skymask contains NaN or infinite values")
     if np.any((m < 0.0) | (m > 90.0)):

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from skyvis import _core
+from skyvis import _args, _core
 
 _HEADER = "skyvis-svm 1"
 
@@ -60,6 +60,8 @@ class SVC:
         y = np.asarray(y)
         if y.ndim != 1 or y.shape[0] != X.shape[0]:
             raise ValueError(f"y must be 1-D with one label per row of X: got shape {y.shape} for X {X.shape}")
+        if y.dtype.kind in "fc" and not np.all(np.isfinite(y)):
+            raise ValueError("y contains NaN or infinite labels")
         classes = np.unique(y)
         if classes.size != 2:
             raise ValueError(f"SVC needs exactly two classes in y, got {classes.size}: {classes[:5].tolist()}")
@@ -68,17 +70,19 @@ class SVC:
             raise ValueError(f"{n} training points exceed SKYVIS_MAX_SVM_POINTS = {_core.MAX_SVM_POINTS}")
         if d > _core.MAX_SVM_FEATURES:
             raise ValueError(f"{d} features exceed SKYVIS_MAX_SVM_FEATURES = {_core.MAX_SVM_FEATURES}")
-        if not (np.isfinite(self.C) and self.C > 0):
-            raise ValueError(f"C must be a positive number, got {self.C!r}")
+        _args.real("C", self.C, 0.0, lo_open=True)
         gamma = self._gamma_value(X)
         y_pm = np.where(y == classes[1], 1, -1).astype(np.int8)
-        m = _core.svm_fit(X, y_pm, float(self.C), gamma, bool(self.standardize), float(self.tol),
-                          int(self.max_iter))
+        tol = _args.real("tol", self.tol, 0.0, lo_open=True)
+        max_iter = _args.whole("max_iter", self.max_iter, 1, 2**31 - 1)
+        m = _core.svm_fit(X, y_pm, float(self.C), gamma, bool(self.standardize), tol, max_iter)
         if feature_names is not None:
             names = [str(f) for f in feature_names]
             if len(names) != d or any(not f or any(c.isspace() for c in f) for f in names):
                 raise ValueError(f"feature_names must be {d} names without spaces, got {feature_names!r}")
             self.feature_names_in_ = np.asarray(names, dtype=object)
+        elif hasattr(self, "feature_names_in_"):  # a refit without names: the old ones no longer apply
+            del self.feature_names_in_
         self.classes_ = classes
         self.n_features_in_ = d
         self._gamma = float(m["gamma"])
@@ -104,9 +108,7 @@ class SVC:
                 Xd = (Xd - Xd.mean(axis=0)) / np.where(sd > 0, sd, 1.0)
             var = Xd.var()
             return 1.0 / (X.shape[1] * var) if var > 0 else 1.0
-        g = float(self.gamma)
-        if not (np.isfinite(g) and g > 0):
-            raise ValueError(f"gamma must be 'scale', 'auto' or a positive number, got {self.gamma!r}")
+        g = _args.real("gamma", self.gamma, 0.0, lo_open=True)
         return g
 
     # ---- inference ------------------------------------------------------------------------

@@ -211,7 +211,7 @@ def test_bad_method_parameter_and_capacity():
         sm.estimate([1.0], [2.0], [True], method="magic")
     with pytest.raises(ValueError, match="unknown spline parameters"):
         sm.estimate([1.0], [2.0], [True], smoothness=3)
-    with pytest.raises(ValueError, match="invalid input"):
+    with pytest.raises(ValueError, match=r"spline parameters out of range \(p=2.0\)"):
         sm.estimate([1.0], [2.0], [True], p=2.0)
     n = _core.MAX_SKYMASK_POINTS + 1
     with pytest.raises(ValueError, match=f"{n} points: an estimate takes at most {n - 1}"):

@@ -280,8 +280,10 @@ class City:
         origin, negative behind it) with no building on side "left", "right" or "both". A side of
         height ≤ 0 is open.
         """
-        if street_width_m <= 0 or length_m <= 0 or depth_m <= 0:
+        if not (street_width_m > 0 and length_m > 0 and depth_m > 0):  # NaN fails too
             raise ValueError("street_width_m, length_m and depth_m must be positive")
+        if not all(math.isfinite(v) for v in (height_left_m, height_right_m, street_azimuth_deg, length_m, depth_m)):
+            raise ValueError("canyon heights, azimuth, length and depth must be finite")
         cuts = {"left": [], "right": []}
         for gap in gaps:
             start, end, side = gap
@@ -482,6 +484,9 @@ class City:
     def skymask_enu(self, east_m: float, north_m: float, height_above_ground_m: float = 1.5) -> np.ndarray:
         """Skymask [deg], shape (360,), of a receiver at city-frame east/north [m]."""
         x0, y0 = float(east_m), float(north_m)
+        if not all(math.isfinite(v) for v in (x0, y0, float(height_above_ground_m))):
+            raise ValueError(f"receiver position must be finite, not east {east_m}, north {north_m}, "
+                             f"height {height_above_ground_m}")
         z0 = self.ground_height_m(x0, y0) + float(height_above_ground_m)
         if self._covered(x0, y0, z0):
             return np.full(SKYMASK_BINS, 90.0)

@@ -131,8 +131,11 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ScenarioError(f"[{where}] {key} must be a number, not {v!r}")
     v = float(v)
+    if v != v or v in (float("inf"), float("-inf")):  # TOML has nan and inf; no quantity here is either
+        raise ScenarioError(f"[{where}] {key} must be a finite number, not {v!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise ScenarioError(f"[{where}] {key} = {v:g} is outside [{lo:g}, {hi:g}]")
+        raise ScenarioError(f"[{where}] {key} = {v:g} is outside [{'-inf' if lo is None else f'{lo:g}'}, "
+                            f"{'inf' if hi is None else f'{hi:g}'}]")
     return v
 
 
@@ -216,7 +219,8 @@ def load(path: Union[str, Path]) -> Scenario:
     start = sc.get("start", "auto")
     if isinstance(start, dict):
         _check_keys(start, {"week", "tow"}, "scenario.start")
-        start = (int(_need(start, "week", "scenario.start", int)), float(_need(start, "tow", "scenario.start", float)))
+        _need(start, "tow", "scenario.start", float)
+        start = (int(_need(start, "week", "scenario.start", int)), _num(start, "tow", "scenario.start", None, 0.0, 604800.0))
     elif isinstance(start, _dt.datetime):  # an unquoted TOML date-time (naive: UTC)
         start = utc_to_gps(start, LEAP_S_FOR_TLE)
     elif isinstance(start, str) and start != "auto":

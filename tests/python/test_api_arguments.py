@@ -1,0 +1,160 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""The Python API refuses what it cannot use with a TypeError / ValueError that names the
+argument, instead of a deep numpy or binding error, a silent cast, or a wrong result."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import skyvis
+import skyvis.skymask as sm
+from conftest import BUNDLED_LOG, ROOT
+from skyvis.engine import MEASUREMENT_DTYPE
+from skyvis.errors import SkyPointSourceError
+
+
+@pytest.mark.parametrize("kwargs, error, named", [
+    (dict(elevation_mask_deg="10"), TypeError, "elevation_mask_deg"),
+    (dict(elevation_mask_deg=float("nan")), ValueError, "elevation_mask_deg"),
+    (dict(cn0_threshold=None), TypeError, "C/N0 threshold"),
+    (dict(systems=None), TypeError, "systems"),
+    (dict(max_exclusions=1.7), ValueError, "max_exclusions"),  # refused, not run as 1
+    (dict(wls_ne_max_pdop="10"), TypeError, "wls_ne_max_pdop"),
+    (dict(raim="yes"), TypeError, "raim"),
+    (dict(cn0_thresholds=[(0, 0, 30.0)]), TypeError, "cn0_thresholds"),
+    (dict(cn0_thresholds={(0, 0): float("nan")}), ValueError, "cn0_thresholds"),
+    (dict(cn0_thresholds={(0, 0): 500.0}), ValueError, "cn0_thresholds"),
+    (dict(cn0_thresholds={(99, 99): 30.0}), ValueError, "no signal"),  # it would apply to nothing
+    (dict(skymask_window_s="600"), TypeError, "window_s"),
+    (dict(skymask_label_margin="1"), TypeError, "label margin"),
+])
+def test_engine_options(kwargs, error, named):
+    with pytest.raises(error, match=named):
+        skyvis.Engine(**kwargs)
+
+
+def test_a_per_signal_threshold_of_a_known_signal_is_taken():
+    # GPS L1C/A at 0 dB-Hz: the bundled log's GPS L1 signals are all LOS, the rest unchanged.
+    (e,) = [e for e in skyvis.replay(BUNDLED_LOG, cn0_thresholds={(0, 0): 0.0}) if e.fix][:1]
+    gps_l1 = (e.meas["gnss_id"] == 0) & (e.meas["sig_id"] == 0)
+    assert gps_l1.any() and np.all(e.meas["label"][gps_l1] == 0)
+
+
+def test_process_measurements_takes_only_its_dtype():
+    eng = skyvis.Engine()
+    for bad in (np.zeros(3) + 7, np.zeros((2, 2), dtype=MEASUREMENT_DTYPE), [1, 2, 3]):
+        with pytest.raises(TypeError, match="MEASUREMENT_DTYPE"):
+            eng.process_measurements(2300, 10.0, bad)
+    with pytest.raises(ValueError, match="week"):
+        eng.process_measurements(-5, 10.0, np.zeros(0, dtype=MEASUREMENT_DTYPE))
+    assert eng.stats()["epochs"] == 0
+
+
+@pytest.mark.parametrize("data", ["abc", None, [1, 2], np.zeros(4, np.int16)])
+def test_feed_takes_bytes(data):
+    with pytest.raises(TypeError, match="feed"):
+        skyvis.Engine().feed(data)
+
+
+@pytest.mark.parametrize("rx", [[1.0, 2.0], [float("nan"), 0.0, 0.0], "abc"])
+def test_predict_satellites_needs_a_finite_position(rx):
+    with pytest.raises(ValueError, match="rx_ecef_m"):
+        skyvis.Engine().predict_satellites(2300, 0.0, rx)
+
+
+def test_predict_satellites_takes_any_array_of_three():
+    eng = skyvis.Engine()
+    assert len(eng.predict_satellites(2300, 0.0, np.zeros((1, 3)) + 6.4e6)) == 0  # no ephemerides yet
+
+
+def test_a_sky_point_source_must_be_callable_and_return_booleans():
+    with pytest.raises(TypeError, match="callable"):
+        skyvis.Engine().set_sky_point_source(5)
+    eng = skyvis.Engine()
+    eng.set_sky_point_source(lambda week, tow, rx: ([10.0], [20.0], [0.5]))
+    with pytest.raises(SkyPointSourceError, match="los must be boolean") as info:
+        for _ in skyvis.replay(BUNDLED_LOG, engine=eng):
+            pass
+    assert str(info.value).count("sky point source") == 1
+
+
+def test_replay_checks_its_arguments_at_the_call():
+    with pytest.raises(ValueError, match="on_error"):
+        skyvis.replay(BUNDLED_LOG, on_error="bogus")  # no next() needed
+    with pytest.raises(TypeError, match="binary"):
+        skyvis.replay(open(BUNDLED_LOG, encoding="latin-1"))
+    with pytest.raises(TypeError, match="nav"):
+        skyvis.replay(BUNDLED_LOG, nav=[3])
+
+
+def test_replay_takes_one_navigation_file_as_a_path():
+    nav = BUNDLED_LOG.with_suffix(".nav")
+    one = [e.solution["lat_deg"] for e in skyvis.replay(BUNDLED_LOG, nav=str(nav), prescan=False) if e.fix]
+    listed = [e.solution["lat_deg"] for e in skyvis.replay(BUNDLED_LOG, nav=[nav], prescan=False) if e.fix]
+    assert len(one) > 0 and one == listed
+
+
+def test_estimate_names_the_parameter_out_of_range():
+    az, el, los = [10.0, 200.0], [30.0, 40.0], [True, False]
+    for kw, named in ((dict(window_deg=float("nan")), "window_deg"), (dict(p=-1.0), "p=-1"),
+                      (dict(min_selected=-3), "min_selected")):
+        with pytest.raises(ValueError, match=named):
+            sm.estimate(az, el, los, **kw)
+    with pytest.raises(ValueError, match="together"):  # each alone is fine
+        sm.estimate(az, el, los, middle_gap_deg=100.0, large_gap_deg=80.0)
+    with pytest.raises(ValueError, match="C=nan"):
+        sm.estimate(az, el, los, method="svm", C=float("nan"))
+
+
+def test_skymask_shapes_and_positions():
+    with pytest.raises(ValueError, match="shape"):
+        sm.sky_visibility(np.zeros((18, 20)))  # 360 values, but not a skymask
+    with pytest.raises(TypeError, match="skymask"):
+        sm.sky_visibility(["a"] * 360)
+    acc = sm.Accumulator()
+    with pytest.raises(ValueError, match="finite"):
+        acc.update_position([float("nan"), 0.0, 0.0])
+    with pytest.raises(TypeError, match="t_s"):
+        acc.add("5", [1.0], [2.0], [True])
+    with pytest.raises(ValueError, match="motion_confirm"):
+        sm.Accumulator(motion_confirm=2**40)
+
+
+def test_svm_refit_without_names_forgets_the_old_ones():
+    from skyvis.svm import SVC
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(40, 5))
+    y = (X[:, 0] > 0).astype(int)
+    clf = SVC(C=3.0).fit(X, y, feature_names=["a", "b", "c", "d", "e"])
+    clf.fit(X[:, :2], y)
+    assert not hasattr(clf, "feature_names_in_")
+    again = SVC.from_text(clf.to_text())
+    assert np.array_equal(again.predict(X[:, :2]), clf.predict(X[:, :2]))
+    with pytest.raises(TypeError, match="C"):
+        SVC(C="3").fit(X, y)
+    with pytest.raises(ValueError, match="NaN"):
+        SVC().fit(X[:3], [0, float("nan"), 1])
+
+
+def test_nan_geometry_is_refused_not_simulated_as_open_sky(tmp_path):
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim.city import City
+
+    with pytest.raises(ValueError):
+        City.canyon(float("nan"), 40.0, 35.0)
+    with pytest.raises(ValueError):
+        City.canyon(12.0, float("nan"), 35.0)
+    city = City.canyon(12.0, 40.0, 35.0)
+    for east, north, h in ((float("nan"), 0.0, 1.5), (0.0, 0.0, float("nan"))):
+        with pytest.raises(ValueError, match="finite"):
+            city.skymask_enu(east, north, h)
+    text = (ROOT / "scenarios" / "deep_canyon.toml").read_text(encoding="utf-8")
+    ephemeris = (ROOT / "scenarios" / "../../shared/data/ubx/f9p_sfrbx_only_3h.ubx").resolve()
+    assert "../../shared/data/ubx/f9p_sfrbx_only_3h.ubx" in text and "street_width_m = 12" in text
+    text = text.replace("../../shared/data/ubx/f9p_sfrbx_only_3h.ubx", str(ephemeris))
+    bad = tmp_path / "nan.toml"
+    bad.write_text(text.replace("street_width_m = 12", "street_width_m = nan"), encoding="utf-8")
+    if ephemeris.is_file():
+        with pytest.raises(scenario_mod.ScenarioError, match="street_width_m must be a finite number"):
+            scenario_mod.load(bad)
