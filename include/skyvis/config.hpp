@@ -156,7 +156,8 @@ constexpr std::size_t kMaxSupportVectors = SKYVIS_MAX_SUPPORT_VECTORS;
 constexpr std::size_t kMaxCn0Thresholds = SKYVIS_MAX_CN0_THRESHOLDS;
 constexpr std::size_t kMaxSkymaskPoints = SKYVIS_MAX_SKYMASK_POINTS;
 /// Skymask resolution: one boundary elevation per degree of azimuth, element i for azimuth i+1°
-/// (paper 000: ol(az), az = 1°, 2°, …, 360°). Not a capacity: part of the output format.
+/// (paper 000: ol(az), az = 1°, 2°, …, 360°; paper 001 eq. 1: sky(az)). Not a capacity: part
+/// of the output format.
 constexpr std::size_t kSkymaskBins = 360;
 /// Per-satellite lookup tables of an epoch (satellite table, classifier, WLS-NE counts) are
 /// indexed by u-blox gnssId × svId: gnssId 0–7, svId 0–63, every navigation system's numbers.

@@ -32,7 +32,8 @@ SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, lar
 #: sigma_deg 0: adapted to the point count N, clamp(20°·(40/N)^⅓, 12°, 20°); anchor_step_deg 0:
 #: 15° below 150 points, 30° from 150.
 SVM_DEFAULTS = dict(sigma_deg=0.0, C=10.0, anchor_step_deg=0.0, p_min=0.7, readout="crossing")
-#: SVM boundary read-outs: eq. 12's sign change, or eqs. 10–11's p band (C++ SvmReadout order).
+#: SVM boundary read-outs: the decision's sign change (ours), or eqs. 10–12's p band (the paper's;
+#: C++ SvmReadout order).
 SVM_READOUTS = ("crossing", "p-band")
 #: The naive baseline: midpoint of the highest NLOS and lowest LOS within ±window_deg.
 NAIVE_DEFAULTS = dict(window_deg=15.0)

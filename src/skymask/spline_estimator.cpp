@@ -36,7 +36,7 @@ bool params_valid(const SplineParams& p) {
   return p.window_deg >= 1.0f && p.window_deg <= 180.0f && p.min_selected >= 1 && p.middle_gap_deg > 0.0f &&
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
-         p.building_default_deg <= 90.0f && p.k > 0.0f && p.p > 0.0 && p.p <= 1.0 && p.ele_bias_deg >= 0.0f &&
+         p.building_default_deg <= 90.0f && p.k > 0.0f && p.p >= 1e-12 && p.p < 1.0 && p.ele_bias_deg >= 0.0f &&
          p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 &&
          p.rectify_iterations <= 100 && p.gap_reference_coverage >= 0.0f && p.gap_reference_coverage <= 1.0f &&
          p.envelope_passes >= 0 && p.envelope_passes <= 100;

@@ -43,7 +43,8 @@ float p_band_boundary(const float* r, float p_min) {
   return den > 0.0f ? num / den : 0.0f;
 }
 
-/// Eq. 12: the boundary is where the decision changes sign. With several sign changes, the
+/// The boundary where the decision changes sign (this project's read-out; eqs. 10–11 give the
+/// paper's, p_band_boundary). With several sign changes, the
 /// split k (NLOS below candidate k, LOS from k up) that disagrees least with the decision,
 /// weighted by |r|: cost(k) = Σ_{e<k} |r_e|·[r_e > 0] + Σ_{e≥k} |r_e|·[r_e ≤ 0], first minimum,
 /// then linear interpolation of the zero between candidates k−1 and k.
@@ -69,7 +70,7 @@ float crossing_boundary(const float* r) {
 }  // namespace
 
 bool SvmEstimator::params_valid(const SvmSkymaskParams& params) {
-  return params.sigma_deg >= 0.0f && params.C > 0.0f && params.anchor_step_deg >= 0.0f &&
+  return (params.sigma_deg == 0.0f || params.sigma_deg >= kMinSvmSigmaDeg) && params.C > 0.0f && params.anchor_step_deg >= 0.0f &&
          !(params.anchor_step_deg > 0.0f && params.anchor_step_deg < 1.0f) && params.anchor_step_deg <= 360.0f &&
          params.p_min >= 0.0f && params.p_min <= 1.0f &&
          (params.readout == SvmReadout::Crossing || params.readout == SvmReadout::PBand);  // NaN fails each

@@ -400,3 +400,25 @@ def test_full_accumulator_never_thins_an_epoch_against_itself():
     a, e, lo = acc.points()
     bin0 = sorted((float(x), bool(y)) for x, y in zip(e[a < 3], lo[a < 3]))
     assert bin0 == [(10.0, True), (pytest.approx(10.3), False)]
+
+
+def test_parameters_beyond_the_numerics_are_refused():
+    # Found in review: σ = 5° underflowed the scores' recurrence (a LOS satellite at 80° over a
+    # NLOS one at 50° gave 90° everywhere); p = 1 failed every epoch, p = 1e-18 gave 0°.
+    az, el, los = np.array([100.0, 100.0]), np.array([80.0, 50.0]), np.array([True, False])
+    for kw in (dict(method="svm", sigma_deg=5.0), dict(p=1.0), dict(p=1e-13)):
+        with pytest.raises(ValueError, match="out of range"):
+            sm.estimate(az, el, los, **kw)
+    # At the smallest σ accepted, the boundary lies between the two satellites' elevations.
+    assert 50.0 < sm.estimate(az, el, los, method="svm", sigma_deg=_core_min_sigma())[99] < 80.0
+    sm.estimate(az, el, los, p=1e-12)  # the smallest p: accepted
+
+
+def _core_min_sigma():
+    for s in np.arange(5.0, 10.01, 0.5):  # the smallest σ the core takes
+        try:
+            sm.estimate([1.0], [2.0], [True], method="svm", sigma_deg=float(s))
+            return float(s)
+        except ValueError:
+            continue
+    raise AssertionError("no σ in [5°, 10°] accepted")

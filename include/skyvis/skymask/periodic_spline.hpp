@@ -8,7 +8,8 @@
 /// nodes (h = 1°), taken cyclically, so 360° and 1° are neighbours; s(az_i) interpolates linearly
 /// between the two nodes around az_i. The normal equations (p W + (1 − p) T) s = p W e have a
 /// cyclic pentadiagonal matrix: its band is factorised by Cholesky (the Toeplitz band of T is
-/// positive definite) and the four corner couplings are added back by the Woodbury identity
+/// positive definite) and the three wrap-around couplings among the corner nodes 0, 1, 358, 359
+/// (0–359, 0–358, 1–359) are added back by the Woodbury identity
 /// (three triangular passes, O(360)). Double precision: with p ~ 1e-6 the system spans ~10 decades.
 #pragma once
 

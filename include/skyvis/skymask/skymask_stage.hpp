@@ -35,9 +35,9 @@ struct SkymaskConfig {
   float label_margin = std::numeric_limits<float>::quiet_NaN();
 };
 
-/// Label margin of the C/N0 rule [dB]: paper 000 Table 4 puts NLOS C/N0 5–10 dB below LOS at
-/// equal elevation, so within 5 dB of the threshold the C/N0 cannot tell them apart. On the
-/// training sites leaving those satellites out takes the C/N0-labelled skymask from 10.7 to
+/// Label margin of the C/N0 rule [dB]: this project's choice, not the papers' (chosen on the
+/// training sites): within 5 dB of the threshold the rule's labels are close to guesses, since
+/// a strong reflection and a faded direct signal both land there. Leaving those satellites out takes the C/N0-labelled skymask from 10.7 to
 /// 8.1 pp (spline) and 9.3 to 7.3 pp (SVM). The SVM's labels are kept as they are (margin 0):
 /// at its margin of 1 the training-site errors grow.
 constexpr float kCn0LabelMarginDb = 5.0f;

@@ -20,7 +20,8 @@
 /// 4. Rectification (eq. 7, DESIGN.md): while a LOS satellite lies below b or a NLOS one above
 ///    it (at most `rectify_iterations` times), refit eq. 2 on b sampled every degree (weight
 ///    k / 10) plus, for every inconsistent satellite, the point ele_bias below (LOS) or above
-///    (NLOS) the satellite at 3× weight (`adjusted_weight`·k).
+///    (NLOS) the satellite at weight `adjusted_weight`·k — 30× a boundary sample with the
+///    defaults, where the paper says 3× (DESIGN.md).
 /// The result is clamped to [0°, 90°].
 #pragma once
 
@@ -55,6 +56,8 @@ struct SplineParams {
   /// Smoothing parameter of eq. 2 on the 1° grid. The paper tunes it heuristically without a
   /// value; 1e-5 (one satellite's weight ~70 shapes the outline over ~6° of azimuth,
   /// (λ/w)^¼ nodes with λ = (1 − p)/p) was the best of 1e-4 … 1e-8 on the training sites.
+  /// Accepted in [1e-12, 1): p = 1 leaves the nodes without data undetermined, and below 1e-12
+  /// λ swamps the weights in double (1e-18 gave 0° everywhere).
   double p = 1e-5;
   /// Blend weight w of eqs. 5–6. 0: the paper's w = (N_nlos + N_nt)/N_los. The outlines are
   /// biased outward (sky up, building down by ~16° on the training sites) and the ratio tilts
@@ -62,7 +65,10 @@ struct SplineParams {
   /// the training sites with p (DESIGN.md).
   float scene_weight = 1.0f;
   float ele_bias_deg = 3.0f;         ///< eq. 7 (paper: 3°)
-  float adjusted_weight = 3.0f;      ///< rectification: adjusted points weigh 3× (paper)
+  /// Rectification: adjusted points weigh adjusted_weight·k against k/10 for the boundary's
+  /// samples, 30× (the paper: 3× the non-adjusted ones; 0.3 gives that, 9.13° → 9.32° on
+  /// synthetic skies, DESIGN.md).
+  float adjusted_weight = 3.0f;
   int rectify_iterations = 5;        ///< refits at most (0: no rectification)
   /// Outlines as envelopes of their bounds (beyond paper 000, DESIGN.md): after each fit, selected
   /// satellites more than ele_bias_deg beyond the outline on their own side (LOS above the sky

@@ -9,10 +9,11 @@
 /// for nearby directions (the paper's Euclidean (az, el) distance) and makes 359° and 1°
 /// neighbours; γ = 1 / (2σ²). The SVM is trained by the core's SMO (C-SVC; C large for eq. 6's
 /// hard margin). Its decision value is the regression score r (eqs. 7–8) of every candidate
-/// (az, el), az = 1…360°, el = 0…90° (eq. 9). The boundary per azimuth is where the decision
-/// changes sign (eq. 12; SvmReadout::Crossing, the default), or as eqs. 10–11 read it: the
-/// p-weighted mean elevation of the candidates with p = (max|r| − |r|)/(max|r| − min|r|) ≥ p_min
-/// (SvmReadout::PBand).
+/// (az, el), az = 1…360°, el = 0…90° (eq. 9). Eq. 12 collects one boundary elevation per
+/// azimuth; the paper reads it as eqs. 10–11 do (SvmReadout::PBand): the p-weighted mean
+/// elevation of the candidates with p = (max|r| − |r|)/(max|r| − min|r|) ≥ p_min. By default it
+/// is read where the decision changes sign instead (SvmReadout::Crossing, this project's read-out,
+/// not the paper's; DESIGN.md).
 #pragma once
 
 #include <cstddef>
@@ -25,17 +26,23 @@
 
 namespace skyvis::skymask {
 
+/// Smallest σ [deg] an estimate takes: the scores' elevation recurrence starts at el = 0 from
+/// exp(−(el − el_i)²/(2σ²)), which for a vector at 90° stays above float's range (1e-35) from
+/// σ = 7°; below it the 90° anchors and high LOS satellites fall out of every score (σ = 5°:
+/// a LOS satellite at 80° above NLOS at 50° gave 90° everywhere).
+constexpr float kMinSvmSigmaDeg = 7.0f;
+
 /// How the boundary is read from the candidates' decision values.
 enum class SvmReadout : std::uint8_t {
-  Crossing = 0,  ///< eq. 12: the sign change (the best single NLOS-below / LOS-above split)
-  PBand = 1,     ///< eqs. 10–11: p-weighted mean elevation of the candidates with p ≥ p_min
+  Crossing = 0,  ///< the sign change (the best single NLOS-below / LOS-above split; not in the paper)
+  PBand = 1,     ///< eqs. 10–12: p-weighted mean elevation of the candidates with p ≥ p_min
 };
 
 struct SvmSkymaskParams {
   /// RBF σ of eq. 5 [deg]. The paper sets it heuristically; 0 (default) adapts it to the point
   /// count N: σ = clamp(20°·(40/N)^⅓, 12°, 20°) — 20° for GNSS (~20–40 points; 10° is too local,
   /// the decision flattens between satellites), 12° with ~200 LEO points. Chosen on the
-  /// training sites (DESIGN.md).
+  /// training sites (DESIGN.md). A σ given must be at least kMinSvmSigmaDeg.
   float sigma_deg = 0.0f;
   float C = 10.0f;                ///< soft-margin C (large: close to eq. 6's hard margin)
   /// Hypothesised LOS (90°) / NLOS (0°) points every … of azimuth; 0 (default): 15° below 150
