@@ -151,11 +151,15 @@ void bind_skymask(py::module_& m) {
           },
           py::arg("t_s"), py::arg("az"), py::arg("el"), py::arg("los"))
       .def("update_position",
-           [](skymask::Accumulator& acc, double x, double y, double z) {
+           [](skymask::Accumulator& acc, double x, double y, double z, py::object up) {
              const double pos[3] = {x, y, z};
-             return acc.update_position(pos);
+             if (up.is_none()) return acc.update_position(pos);
+             const auto seq = up.cast<py::sequence>();
+             if (seq.size() != 3) throw py::value_error("up has 3 components");
+             const double u[3] = {seq[0].cast<double>(), seq[1].cast<double>(), seq[2].cast<double>()};
+             return acc.update_position(pos, u);
            },
-           py::arg("x"), py::arg("y"), py::arg("z"))
+           py::arg("x"), py::arg("y"), py::arg("z"), py::arg("up") = py::none())
       .def("clear", &skymask::Accumulator::clear)
       .def("points",
            [](const skymask::Accumulator& acc) {

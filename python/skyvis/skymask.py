@@ -233,13 +233,21 @@ class Accumulator:
         self._acc.add(float(t_s), az, el, lo)
         return bool(self._acc.time_resets != before)
 
-    def update_position(self, xyz_m: Any) -> bool:
+    def update_position(self, xyz_m: Any, up: Any = None) -> bool:
         """Motion detection from a receiver position [m, any Cartesian frame]; True when it
-        cleared stored points."""
+        cleared stored points. ``up``: the local vertical (normalised here), whose component of
+        the distance is left out — the engine passes the geocentric radius, so a fix's height
+        swings do not count as motion; None: 3D distance."""
         x = _numbers("xyz_m", xyz_m)
         if x.size != 3 or not np.all(np.isfinite(x)):
             raise ValueError(f"a position has 3 finite coordinates [m], not {xyz_m!r}")
-        return bool(self._acc.update_position(*x))
+        if up is None:
+            return bool(self._acc.update_position(*x))
+        u = _numbers("up", up)
+        norm = float(np.linalg.norm(u)) if u.size == 3 and np.all(np.isfinite(u)) else 0.0
+        if norm == 0.0:
+            raise ValueError(f"up is a nonzero vector of 3 finite numbers, not {up!r}")
+        return bool(self._acc.update_position(*x, up=(u / norm).tolist()))
 
     def clear(self) -> None:
         self._acc.clear()

@@ -233,15 +233,22 @@ Status Accumulator::add(double t_s, const SkyPoint* points, std::size_t n) {
   return Status::Ok;
 }
 
-bool Accumulator::update_position(const double position_m[3]) {
+bool Accumulator::update_position(const double position_m[3], const double* up) {
   if (!std::isfinite(position_m[0]) || !std::isfinite(position_m[1]) || !std::isfinite(position_m[2])) return false;
   if (!have_anchor_) {
     for (int k = 0; k < 3; ++k) anchor_m_[k] = position_m[k];
     have_anchor_ = true;
     return false;
   }
+  double d[3], along = 0.0;
+  for (int k = 0; k < 3; ++k) d[k] = position_m[k] - anchor_m_[k];
+  if (up != nullptr)
+    for (int k = 0; k < 3; ++k) along += d[k] * up[k];
   double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) d2 += (position_m[k] - anchor_m_[k]) * (position_m[k] - anchor_m_[k]);
+  for (int k = 0; k < 3; ++k) {
+    const double h = d[k] - (up != nullptr ? along * up[k] : 0.0);  // horizontal part with `up`
+    d2 += h * h;
+  }
   const double r = params_.motion_reset_m;
   if (d2 <= r * r) {
     away_count_ = 0;

@@ -47,7 +47,12 @@ void SkymaskStage::process(EpochResult& epoch) {
   const std::uint32_t moved0 = acc_.motion_resets(), back0 = acc_.time_resets();
   const bool clock = epoch.clock_reset && acc_.size() > 0;
   if (clock) acc_.clear();
-  if (epoch.solution.fix) (void)acc_.update_position(epoch.solution.ecef_m);
+  if (epoch.solution.fix) {  // horizontal motion: the local vertical is the geocentric radius
+    const double* x = epoch.solution.ecef_m;
+    const double r = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    const double up[3] = {x[0] / r, x[1] / r, x[2] / r};
+    (void)acc_.update_position(x, r > 0.0 ? up : nullptr);
+  }
   if (!acc_.begin_epoch(t)) {
     out.status = Status::InvalidArgument;
     return;

@@ -422,3 +422,27 @@ def _core_min_sigma():
         except ValueError:
             continue
     raise AssertionError("no σ in [5°, 10°] accepted")
+
+
+def test_height_swings_are_no_motion_given_the_vertical():
+    # A fix in a canyon that swings 40 m in height and 10 m across, standing still: with the
+    # local vertical only the 10 m count; in 3D the window would be cleared.
+    from skyvis.geodesy import geodetic_to_ecef
+
+    up = np.asarray(geodetic_to_ecef(22.3, 114.18, 0.0))
+    up = up / np.linalg.norm(up)
+    east = np.cross([0.0, 0.0, 1.0], up)
+    east /= np.linalg.norm(east)
+    base = np.asarray(geodetic_to_ecef(22.3, 114.18, 10.0))
+    fixes = [base + h * up + 10.0 * east * (k % 2) for k, h in enumerate([0.0, 40.0, -40.0, 40.0, -40.0, 40.0])]
+    for vertical, resets in ((up, 0), (None, 1)):
+        acc = sm.Accumulator(window_s=600)
+        acc.add(0.0, [10.0], [30.0], [True])
+        for x in fixes:
+            acc.update_position(x, up=vertical)
+        assert acc.motion_resets == resets, vertical
+    acc = sm.Accumulator(window_s=600)  # a horizontal move of 60 m still counts
+    acc.add(0.0, [10.0], [30.0], [True])
+    assert [acc.update_position(base + 60.0 * east * (k > 0), up=up) for k in range(4)] == [False, False, False, True]
+    with pytest.raises(ValueError, match="up"):
+        acc.update_position(base, up=[0.0, 0.0, 0.0])

@@ -66,7 +66,8 @@ def test_engine_accumulation_equals_the_python_accumulator():
     for e in eps:
         az, el, los = labelled_points(e)
         if e.solution["fix"]:
-            acc.update_position(e.solution["ecef_m"])
+            x = np.asarray(e.solution["ecef_m"])
+            acc.update_position(x, up=x)  # the engine counts horizontal motion
         acc.add(e.week * 604800 + e.tow, az, el, los)
         if e.skymask is not None:
             assert e.skymask_info["points"] == len(acc)

@@ -21,7 +21,11 @@
 /// Motion: positions (any Cartesian frame, metres) are compared with the window's anchor; when
 /// `motion_confirm` consecutive positions lie farther than `motion_reset_m`, the receiver has
 /// moved — the window is cleared and the anchor moves there. Consecutive positions are required
-/// because urban fixes jump by tens of metres without the receiver moving.
+/// because urban fixes jump by tens of metres without the receiver moving. Given the local
+/// vertical, only the horizontal distance counts: a canyon's fixes swing most in height (the
+/// Hong Kong drive's ±40 m; there 3D distances reset the window 6 times in 67 epochs standing
+/// still, horizontal ones once), and a skyline changes with where the receiver stands, not with
+/// a wrong height.
 #pragma once
 
 #include <cstddef>
@@ -65,8 +69,10 @@ class Accumulator {
   bool begin_epoch(double t_s);
   [[nodiscard]] Status add_point(const SkyPoint& p, bool* kept = nullptr);
 
-  /// Motion detection from a receiver position [m]; true when it cleared stored points.
-  bool update_position(const double position_m[3]);
+  /// Motion detection from a receiver position [m]; true when it cleared stored points. `up`: the
+  /// local vertical (a unit vector) whose component of the distance is left out, or nullptr
+  /// (3D distance).
+  bool update_position(const double position_m[3], const double* up = nullptr);
 
   const SkyPoint* points() const { return points_; }
   std::size_t size() const { return n_; }
