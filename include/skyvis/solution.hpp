@@ -67,7 +67,7 @@ struct Solution {
   /// The az/el come from another position than this epoch's fix or approximate position: the
   /// solve's starting point (a recent fix, the receiver's own) or the last fix or approximate
   /// position (PositionConfig::max_geometry_age_s), e.g. when the epoch has neither or its fix
-  /// lies far from the Earth's surface.
+  /// lies far from the Earth's surface. False when no satellite has an az/el (no ephemeris).
   bool held_position = false;
   /// The az/el of the satellite table were computed from geometry_ecef_m.
   bool geometry_valid = false;

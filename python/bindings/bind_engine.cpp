@@ -437,6 +437,8 @@ void bind_engine(py::module_& m) {
               for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) d[kNames[i]] = st.system[i].stored;
               d["malformed"] = st.malformed;
               d["first_error_line"] = st.first_error_line;
+              // Another day's file (nothing within kSameDay_s of the centre) gives nothing.
+              d["same_day"] = centre_week == 0 || st.nearest_toe_s <= nav::kSameDay_s;
               return d;
             }
             // Fallback (after every file's own window): a satellite still without a set takes
@@ -463,6 +465,7 @@ void bind_engine(py::module_& m) {
             for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) d[kNames[i]] = count(self.ephemerides(), i) - before[i];
             d["malformed"] = 0;  // counted by the window pass over the same file
             d["first_error_line"] = 0;
+            d["same_day"] = st.nearest_toe_s <= nav::kSameDay_s;
             return d;
           },
           py::arg("path"), py::arg("centre_week") = 0, py::arg("centre_tow") = 0.0, py::arg("fallback") = false,

@@ -215,6 +215,10 @@ class Engine:
         #: Damage in inputs read outside the UBX core (RINEX navigation and observation files):
         #: {path: {counter: count}}, only files with damage; part of stats()["inputs"].
         self.input_damage: dict = {}
+        #: RINEX navigation files loaded: {path: True when a load found a record within a day
+        #: of its time}; False: another day's file, which gave nothing (not its header's
+        #: ionosphere either).
+        self.nav_same_day: dict = {}
         self._core = _core.Engine(
             enabled=positioning, mode=MODES.index(mode), weighting=WEIGHTINGS.index(weighting),
             elevation_mask_deg=float(elevation_mask_deg), systems=systems_mask(systems), raim=raim,
@@ -350,6 +354,8 @@ class Engine:
             counts = self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
         except ValueError as exc:
             raise SourceError(str(exc)) from None
+        key = os.fspath(path)
+        self.nav_same_day[key] = self.nav_same_day.get(key, False) or bool(counts.pop("same_day"))
         if counts["malformed"]:  # records skipped: reported, never silently lost
             self.input_damage[os.fspath(path)] = {"malformed_records": counts["malformed"],
                                                   "first_error_line": counts["first_error_line"]}
@@ -368,7 +374,9 @@ class Engine:
             counts = self._core.load_rinex_nav(os.fspath(path), int(centre[0]), float(centre[1]), fallback=True)
         except ValueError as exc:
             raise SourceError(str(exc)) from None
-        return {k: v for k, v in counts.items() if k not in ("malformed", "first_error_line")}
+        key = os.fspath(path)
+        self.nav_same_day[key] = self.nav_same_day.get(key, False) or bool(counts["same_day"])
+        return {k: v for k, v in counts.items() if k not in ("malformed", "first_error_line", "same_day")}
 
     def predict_satellites(self, week: int, tow: float, rx_ecef_m, systems: str = "GRECJ") -> np.ndarray:
         """Every satellite with a usable ephemeris as seen from ``rx_ecef_m`` at true GPS time

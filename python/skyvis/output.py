@@ -111,7 +111,7 @@ def solution_fields(epoch: EpochResult) -> dict:
         "hdop": _num(s["hdop"], 2) if fix else None,
         "vdop": _num(s["vdop"], 2) if fix else None,
         "residual_rms": _num(s["residual_rms_m"], 3) if fix else None,
-        "raim": {"tested": bool(s["raim_tested"]), "passed": bool(s["raim_passed"]),
+        "raim": {"tested": bool(s["raim_tested"]), "passed": bool(s["raim_passed"]) if s["raim_tested"] else None,
                  "excluded": int(s["raim_excluded"]), "chi2": _num(s["chi2"], 2), "dof": int(s["dof"])}
         if fix else None,
     }

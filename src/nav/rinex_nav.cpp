@@ -195,10 +195,12 @@ Status RinexNavReader::malformed(NavSystem sys, std::uint32_t line_no, Status s)
   return error(s, line_no);
 }
 
-bool RinexNavReader::in_window(double toe_gps_s, NavSystem sys) const {
+bool RinexNavReader::in_window(double toe_gps_s, NavSystem sys) {
   if (options_.centre.week != 0) {
     const double c = static_cast<double>(options_.centre.week) * kWeek_s + options_.centre.tow_s;
-    if (std::fabs(toe_gps_s - c) > options_.half_width_s[static_cast<std::size_t>(sys)]) return false;
+    const double off = std::fabs(toe_gps_s - c);
+    if (off < stats_.nearest_toe_s) stats_.nearest_toe_s = off;
+    if (off > options_.half_width_s[static_cast<std::size_t>(sys)]) return false;
   }
   if (options_.window_end.week == 0) return true;
   const double start = static_cast<double>(options_.window_start.week) * kWeek_s + options_.window_start.tow_s;
@@ -286,6 +288,7 @@ Status RinexNavReader::finish(EphemerisStore& store) {
   if (!stats_.header_complete) return Status::NeedMoreData;
   if (n_lines_ > 0) (void)close_record(store);
   skipping_ = false;
+  apply_header(store);
   return Status::Ok;
 }
 
@@ -592,10 +595,25 @@ Status RinexNavReader::header_line(const char* line, std::size_t len, std::uint3
   return Status::Ok;
 }
 
-void RinexNavReader::end_of_header(EphemerisStore& store) {
+void RinexNavReader::end_of_header(EphemerisStore&) {
   stats_.header_complete = true;
   const int to_gps = leap_is_bdt_ ? kBdtMinusUtcToGps_s : 0;
   glo_leap_s_ = have_leap_ ? leap_s_ + to_gps : options_.default_leap_s;
+}
+
+bool RinexNavReader::covers_the_window() const {
+  if (options_.centre.week != 0) return stats_.nearest_toe_s <= kSameDay_s;
+  if (options_.window_end.week == 0) return true;  // no window: every set
+  for (const RinexNavSystemStats& s : stats_.system)
+    if (s.records > s.skipped + s.malformed + s.rejected) return true;  // a record of this time
+  return false;
+}
+
+void RinexNavReader::apply_header(EphemerisStore& store) {
+  // The header's ionosphere and UTC parameters are the file's day: a file that holds no
+  // record of the time loaded (another day's) must not replace the current ones.
+  if (!covers_the_window()) return;
+  const int to_gps = leap_is_bdt_ ? kBdtMinusUtcToGps_s : 0;
   auto set_klobuchar = [](const KlobucharHalf& a, const KlobucharHalf& b, KlobucharParams& k) {
     for (std::size_t i = 0; i < 4; ++i) {
       k.alpha[i] = a.v[i];

@@ -391,6 +391,11 @@ void PositionStage::process(const nav::EphemerisStore& ephemerides, EpochResult&
     for (int k = 0; k < 3; ++k) sol.geometry_ecef_m[k] = rx[k];
   }
   write_measurements(epoch, rx);
+  if (sol.held_position) {  // held for nothing when no satellite got an az/el (no ephemeris)
+    bool any = false;
+    for (const Measurement& m : epoch.meas) any = any || std::isfinite(m.elevation_deg);
+    sol.held_position = any;
+  }
   if (rx != nullptr) {
     double clock_bias_s = 0;
     if (sol.fix) {

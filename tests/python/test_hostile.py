@@ -13,7 +13,7 @@ import sys
 import pytest
 
 import skyvis
-from conftest import BUNDLED_LOG, make_frame, read_bytes, reference_scan
+from conftest import BUNDLED_LOG, ROOT, SHARED, SHARED_UBX, make_frame, read_bytes, reference_scan
 from skyvis import _core, ubx
 
 MAX = _core.MAX_UBX_PAYLOAD
@@ -373,3 +373,79 @@ def test_a_file_object_replays_as_its_path_does():
     with os.fdopen(r, "rb") as pipe, os.fdopen(w, "wb") as _:
         with pytest.raises(ValueError, match="reads the input twice"):
             next(skyvis.replay(pipe, prescan=True))
+
+
+OTHER_DAY_NAV = ROOT / "tests" / "data" / "zed_f9p_sfrbx_navpvt_19s.nav"  # 2020; the bundled log is 2026
+HK = SHARED / "rinex" / "hk_tst_2019_urban_drive"
+
+
+def test_another_days_navigation_file_is_said_and_changes_nothing():
+    proc = run_cli(BUNDLED_LOG, "--nav", OTHER_DAY_NAV, "-q")
+    assert proc.returncode == 0
+    assert f"--nav {OTHER_DAY_NAV} holds no ephemeris within a day of the log" in proc.stderr.decode()
+    assert proc.stdout == run_cli(BUNDLED_LOG, "-q").stdout
+    # the log's own day: no warning
+    assert b"warning" not in run_cli(BUNDLED_LOG, "--nav", BUNDLED_LOG.with_suffix(".nav"), "-q").stderr
+
+
+@pytest.mark.skipif(not HK.is_dir(), reason="../shared/data absent")
+def test_another_days_ionosphere_is_not_taken():
+    # Hong Kong 2019 files carry GPS Klobuchar parameters in their header: loading them with a
+    # 2026 log moved its fix by 0.6 m before.
+    nav = [HK / "hksc1180.19n", HK / "hksc1180.19b"]
+    alone = [e.solution["ecef_m"] for e in skyvis.replay(BUNDLED_LOG) if e.fix]
+    with_nav = [e.solution["ecef_m"] for e in skyvis.replay(BUNDLED_LOG, nav=nav) if e.fix]
+    assert len(alone) == 75 and alone == with_nav
+
+
+@pytest.mark.skipif(not (SHARED_UBX / "spg510_glonass_navsat_300s.ubx").exists(), reason="../shared/data absent")
+def test_a_log_without_raw_measurements_says_so():
+    proc = run_cli(SHARED_UBX / "spg510_glonass_navsat_300s.ubx", "-q")
+    assert proc.returncode == 0 and proc.stdout == b""  # its summary stays available (--format summary)
+    assert b"warning" in proc.stderr and b"holds no UBX-RXM-RAWX epoch" in proc.stderr
+    assert b"NAV-SAT 300" in proc.stderr
+
+
+@pytest.mark.skipif(not HK.is_dir(), reason="../shared/data absent")
+def test_observations_without_ephemerides_say_what_is_missing(tmp_path):
+    lines = (HK / "COM3_190428_124409.obs").read_text(encoding="ascii", errors="replace").splitlines(keepends=True)
+    end = next(i for i, line in enumerate(lines) if "END OF HEADER" in line)
+    starts = [i for i in range(end + 1, len(lines)) if lines[i].startswith(">")]
+    cut = tmp_path / "ten.obs"
+    cut.write_text("".join(lines[:starts[10]]), encoding="ascii")
+    proc = run_cli(cut, "-q")
+    assert proc.returncode == 0
+    assert b"no broadcast ephemeris for any satellite in the observation file: give --nav" in proc.stderr
+
+
+def test_raim_that_did_not_run_has_no_verdict():
+    import json
+
+    proc = run_cli(BUNDLED_LOG, "--systems", "E", "-q")  # four or five Galileo satellites: no redundancy to test
+    fixes = [r for r in map(json.loads, proc.stdout.decode().splitlines()) if r["fix"]]
+    untested = [r for r in fixes if not r["raim"]["tested"]]
+    assert untested and all(r["raim"]["passed"] is None and r["raim"]["dof"] == 0 for r in untested)
+    tested = [r for r in map(json.loads, run_cli(BUNDLED_LOG, "-q").stdout.decode().splitlines()) if r["fix"]]
+    assert tested and all(isinstance(r["raim"]["passed"], bool) for r in tested if r["raim"]["tested"])
+
+
+@pytest.mark.skipif(not (SHARED_UBX / "zed_f9t_rawx_navsat_5min.ubx.gz").exists(), reason="../shared/data absent")
+def test_no_held_position_without_an_azimuth():
+    import json
+
+    # A ZED-F9T log without navigation data: no satellite ever gets an az/el, so no position is
+    # "held" for them (every epoch said true before).
+    proc = run_cli(SHARED_UBX / "zed_f9t_rawx_navsat_5min.ubx.gz", "-q")
+    records = [json.loads(line) for line in proc.stdout.decode().splitlines()]
+    assert records and not any(r["held_position"] for r in records)
+    assert all(s["el"] is None for r in records for s in r["sats"])
+
+
+def test_a_reference_that_covers_no_epoch_leaves_the_plot_as_without_it(tmp_path):
+    ref = tmp_path / "far.csv"
+    ref.write_text("2000,100.0,50.0,10.0,100.0\n2000,101.0,50.0,10.0,100.0\n", encoding="ascii")
+    with_ref = run_cli(BUNDLED_LOG, "-q", "--plot", tmp_path / "a", "--reference", ref)
+    assert with_ref.returncode == 0 and b"position.png is drawn without it" in with_ref.stderr
+    without = run_cli(BUNDLED_LOG, "-q", "--plot", tmp_path / "b")
+    assert without.returncode == 0
+    assert (tmp_path / "a" / "position.png").read_bytes() == (tmp_path / "b" / "position.png").read_bytes()

@@ -30,6 +30,9 @@ constexpr std::size_t kRinexLineChars = 80;
 /// Lines of the longest record: epoch line + 7 broadcast-orbit lines (GPS, Galileo, BeiDou,
 /// QZSS, NavIC). GLONASS has 4 lines (5 from RINEX 3.05), SBAS 4.
 constexpr std::size_t kRinexMaxRecordLines = 8;
+/// A navigation file whose nearest record is farther than this from the time loaded [s] is
+/// another day's (a daily file spans 24 h; its header parameters are that day's).
+constexpr double kSameDay_s = 86400.0;
 
 /// Which Galileo sets to load. A file may hold I/NAV (data sources bit 0/2, clock for E5b/E1)
 /// and F/NAV (bit 1, clock for E5a/E1) records with the same IODnav; the store keeps one set per
@@ -83,6 +86,9 @@ struct RinexNavStats {
   std::uint32_t first_error_line = 0;  ///< 1-based line of the first error, 0 when none
   Status first_error = Status::Ok;     ///< what that error was
   double version = 0;                  ///< from RINEX VERSION / TYPE
+  /// With a centre: the smallest |toe − centre| [s] of any record, in the window or not
+  /// (infinity when none); a file more than a day away is another day's.
+  double nearest_toe_s = 1e300;
   bool header_complete = false;        ///< END OF HEADER seen
 };
 
@@ -97,7 +103,10 @@ class RinexNavReader {
   ///         and every later line are ignored).
   [[nodiscard]] Status feed_line(const char* line, std::size_t len, EphemerisStore& store);
 
-  /// End of file: completes or counts the pending record.
+  /// End of file: completes or counts the pending record, then gives the store the header's
+  /// ionosphere (Klobuchar, NeQuick) and UTC parameters — with a centre only when a record lies
+  /// within kSameDay_s of it (another day's file leaves the current ones alone), with a window
+  /// only when a record lies in it.
   /// @return Ok; NeedMoreData when END OF HEADER never came; UnsupportedVersion as above.
   ///         Malformed records are reported in stats(), not here.
   [[nodiscard]] Status finish(EphemerisStore& store);
@@ -118,6 +127,8 @@ class RinexNavReader {
 
   Status header_line(const char* line, std::size_t len, std::uint32_t no, EphemerisStore& store);
   void end_of_header(EphemerisStore& store);
+  bool covers_the_window() const;
+  void apply_header(EphemerisStore& store);
   Status begin_record(const char* line, std::size_t len, std::uint32_t no, bool too_long);
   Status close_record(EphemerisStore& store);
   bool parse_orbit(double* v, std::uint32_t& bad_line) const;
@@ -126,7 +137,7 @@ class RinexNavReader {
   void count_result(NavSystem sys, StoreResult r);
   Status error(Status s, std::uint32_t line_no);
   Status malformed(NavSystem sys, std::uint32_t line_no, Status s);
-  bool in_window(double toe_gps_s, NavSystem sys) const;
+  bool in_window(double toe_gps_s, NavSystem sys);  ///< also tracks stats_.nearest_toe_s
 
   RinexNavOptions options_;
   RinexNavStats stats_;

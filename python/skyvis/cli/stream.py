@@ -390,6 +390,26 @@ def _warn_damaged_inputs(engine: Engine, args: argparse.Namespace) -> None:
         sys.stderr.write(f"{PROG}: warning: {path}: damaged input skipped ({what}{where})\n")
 
 
+def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: bool) -> None:
+    """Inputs that gave nothing, said once each on stderr (shown with --quiet too). A log of
+    frames without one RXM-RAWX epoch is a warning, not an error: its summary (the frames it
+    holds) is still what was asked for."""
+    stats = engine.stats()
+    if not serial_mode and stats["frames"] > 0 and stats["epochs"] == 0:
+        kinds = ", ".join(f"{name} {n}" for _, _, name, n in sorted(stats["messages"], key=lambda m: -m[3])[:4])
+        sys.stderr.write(f"{PROG}: warning: {args.source} holds no UBX-RXM-RAWX epoch ({stats['frames']} frames: "
+                         f"{kinds}): skyvis needs the receiver's raw measurements (enable RXM-RAWX)\n")
+    for path in args.nav or ():
+        if not engine.nav_same_day.get(os.fspath(path), True):
+            sys.stderr.write(f"{PROG}: warning: --nav {path} holds no ephemeris within a day of the log "
+                             "(another day's file?): nothing of it was used, its header's ionosphere neither\n")
+    if stats["epochs"] > 0 and stats["epochs_with_fix"] == 0 and not any(engine.ephemeris_count().values()):
+        hint = "" if args.nav else ": give --nav with RINEX navigation files of the log's day"
+        where = "the observation file" if stats["frames"] == 0 else "the log (no RXM-SFRBX)"
+        sys.stderr.write(f"{PROG}: warning: no broadcast ephemeris for any satellite in {where}{hint}; "
+                         "no epoch has a position\n")
+
+
 def _finish(writer, engine: Engine, args: argparse.Namespace) -> None:
     stats = engine.stats()
     if isinstance(writer, SummaryWriter):
@@ -488,12 +508,14 @@ def run(args: argparse.Namespace) -> int:
         # A bad input (SourceError above) gets exactly one error line: no summary, no counters.
         output.finish(engine)
         _warn_damaged_inputs(engine, args)
+        _warn_unused_inputs(engine, args, serial_mode)
         if args.plot:
             from skyvis.plot import reference_coverage, write_plots
 
             if reference is not None and records and reference_coverage(records, reference) == 0:
                 sys.stderr.write(f"{PROG}: warning: {args.reference} covers none of the {len(records)} epochs: "
-                                 "position.png has no errors to draw\n")
+                                 "position.png is drawn without it\n")
+                reference = None  # its error panels would be empty axes
 
             for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):
                 if not args.quiet:
