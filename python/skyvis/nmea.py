@@ -16,8 +16,11 @@ Conventions (NMEA 0183 v4.10, QZSS and NavIC as in v4.11):
   slot has no NMEA id and is left out.
 * GSV lists every satellite with elevation ≥ 0, tracked or not (SNR empty when not tracked), and
   the tracked ones whose position is not known yet with empty elevation and azimuth, as
-  receivers do. The SNR is the record's per-satellite C/N0; the GSV signal ID is that of the
-  L1/E1/B1I band (1, Galileo E1 7).
+  receivers do. The SNR is the record's per-satellite C/N0, that of its primary signal, and the
+  satellite is listed in the GSV group of that signal's NMEA 4.11 signal ID (GPS L1 C/A 1,
+  L2 CM 5, L2 CL 6, L5 I 7, L5 Q 8; Galileo E5a 1, E5b 2, E1 7; BeiDou B1I 1, B1C 3, B2a 5,
+  B2I B; QZSS L1 C/A 1, L1S 4, L2 CM 5, L2 CL 6, L5 I 7, L5 Q 8; GLONASS L1 OF 1, L2 OF 3;
+  NavIC L5 A 1). Satellites not tracked go in the group of the system's L1/E1/B1I signal.
 * Altitude: skyvis has only the ellipsoidal height and no geoid model, so GGA's "altitude above
   mean sea level" carries the **ellipsoidal height** and the geoid separation is written as 0.0.
   Altitude + separation is therefore the correct WGS-84 height; a consumer that reads the
@@ -42,6 +45,19 @@ _SYSTEMS = {
     "BeiDou": ("GB", 4, 1),
     "QZSS": ("GQ", 5, 1),
     "NavIC": ("GI", 6, 1),
+}
+#: (skyvis system, u-blox signal name) → NMEA 4.11 GSV signal ID (absent: the system's default).
+_SIGNAL_IDS = {
+    ("GPS", "L1C/A"): 1, ("GPS", "L2CM"): 5, ("GPS", "L2CL"): 6, ("GPS", "L5I"): 7, ("GPS", "L5Q"): 8,
+    ("SBAS", "L1C/A"): 1,
+    ("Galileo", "E1C"): 7, ("Galileo", "E1B"): 7, ("Galileo", "E5aI"): 1, ("Galileo", "E5aQ"): 1,
+    ("Galileo", "E5bI"): 2, ("Galileo", "E5bQ"): 2,
+    ("BeiDou", "B1I D1"): 1, ("BeiDou", "B1I D2"): 1, ("BeiDou", "B2I D1"): 0xB, ("BeiDou", "B2I D2"): 0xB,
+    ("BeiDou", "B1Cp"): 3, ("BeiDou", "B1Cd"): 3, ("BeiDou", "B2ap"): 5, ("BeiDou", "B2ad"): 5,
+    ("QZSS", "L1C/A"): 1, ("QZSS", "L1S"): 4, ("QZSS", "L2CM"): 5, ("QZSS", "L2CL"): 6, ("QZSS", "L5I"): 7,
+    ("QZSS", "L5Q"): 8,
+    ("GLONASS", "L1OF"): 1, ("GLONASS", "L2OF"): 3,
+    ("NavIC", "L5A"): 1,
 }
 #: System ID → talker, for the sentences that are grouped by NMEA system (SBAS folds into GPS).
 _TALKER_OF_SYSTEM = {1: "GP", 2: "GL", 3: "GA", 4: "GB", 5: "GQ", 6: "GI"}
@@ -137,13 +153,15 @@ def _satellites(record: dict) -> list[dict]:
             continue
         key = (_SYSTEMS[gnss][1], svid)
         m = merged.setdefault(key, {"gnss": gnss, "system_id": key[0], "svid": svid, "az": None,
-                                    "el": None, "cn0": None, "used": False, "tracked": False})
+                                    "el": None, "cn0": None, "used": False, "tracked": False,
+                                    "signal_id": _SYSTEMS[gnss][2]})
         m["used"] |= bool(s.get("used"))
         m["tracked"] |= bool(s.get("tracked"))
         if s.get("el") is not None and s.get("az") is not None:
             m["el"], m["az"] = float(s["el"]), float(s["az"])
         if s.get("cn0") is not None and (m["cn0"] is None or s["cn0"] > m["cn0"]):
-            m["cn0"] = float(s["cn0"])
+            m["cn0"] = float(s["cn0"])  # the strongest signal's C/N0, under its signal ID
+            m["signal_id"] = _SIGNAL_IDS.get((gnss, s.get("sig")), _SYSTEMS[gnss][2])
     return [merged[k] for k in sorted(merged)]
 
 
@@ -210,17 +228,16 @@ def gsa(record: dict, sats: list[dict], talker: str) -> list[str]:
 
 
 def gsv(sats: list[dict]) -> list[str]:
-    """GSV per system: every satellite with elevation ≥ 0, 4 per sentence."""
-    by_system: dict[int, list[dict]] = {}
+    """GSV per system and signal ID: every satellite with elevation ≥ 0, 4 per sentence."""
+    by_group: dict[tuple[int, int], list[dict]] = {}
     for s in sats:
         in_view = s["el"] is not None and s["el"] >= 0
         if in_view or (s["tracked"] and s["el"] is None):
-            by_system.setdefault(s["system_id"], []).append(s)
+            by_group.setdefault((s["system_id"], s["signal_id"]), []).append(s)
     out = []
-    for sid in sorted(by_system):
-        group = by_system[sid]
+    for sid, signal_id in sorted(by_group):
+        group = by_group[(sid, signal_id)]
         talker = _TALKER_OF_SYSTEM[sid]
-        signal_id = _SYSTEMS[group[0]["gnss"]][2]
         num_msg = (len(group) + _SATS_PER_GSV - 1) // _SATS_PER_GSV
         for k in range(num_msg):
             fields = [str(num_msg), str(k + 1), f"{len(group):02d}"]

@@ -200,7 +200,8 @@ class CsvWriter:
 
 
 def _blank(v):
-    return "" if v is None else v
+    """CSV cell: empty for None, 1 / 0 for booleans (as the fix column)."""
+    return "" if v is None else int(v) if isinstance(v, bool) else v
 
 
 class NmeaEpochWriter:

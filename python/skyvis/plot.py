@@ -326,7 +326,7 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
                               label=f"true skymask ({_visibility(skymask):.0%} sky)"))
     if estimated is not None:
         handles.append(Line2D([], [], color="tab:red", lw=1.4,
-                              label=f"estimated skymask ({_visibility(estimated):.0%} sky)"))
+                              label=f"estimated skymask, last epoch ({_visibility(estimated):.0%} sky)"))
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=5, fontsize=8,
               frameon=False)
     ax.set_title(title or _default_title("sky plot", records), pad=24)

@@ -105,3 +105,12 @@ def test_the_summary_counts_the_first_pass_ephemerides():
         out = run_cli(BUNDLED_LOG, "--format", "summary", *extra).stdout.decode()
         gps = next(line for line in out.splitlines() if line.strip().startswith("GPS") and "subframes" in line)
         assert "ephemerides   3 stored" in gps, gps
+
+
+def test_csv_booleans_are_one_and_zero_like_the_fix_column(tmp_path):
+    out = tmp_path / "sats.csv"
+    assert run_cli(BUNDLED_LOG, "--format", "csv", "--output", out, "-q").returncode == 0
+    rows = list(csv.DictReader(out.open()))
+    for column in ("fix", "used", "tracked", "ephemeris", "skymask"):
+        assert {r[column] for r in rows} <= {"0", "1", ""}, column
+    assert {r["used"] for r in rows} == {"0", "1"}

@@ -49,11 +49,12 @@ def of(parsed, msg_id):
     return [m for m in parsed if m.msgID == msg_id]
 
 
-def gsv_table(parsed):
-    """{talker: {svid: (elv, az, cno)}} from all GSV sentences, checking the message sequence."""
-    table = {}
-    for talker in sorted({m.talker for m in of(parsed, "GSV")}):
-        msgs = [m for m in of(parsed, "GSV") if m.talker == talker]
+def gsv_groups(parsed):
+    """{(talker, signal ID): {svid: (elv, az, cno)}} from all GSV sentences, checking each
+    group's message sequence (a sequence per talker and signal ID, NMEA 4.10)."""
+    groups = {}
+    for key in sorted({(m.talker, str(m.signalID)) for m in of(parsed, "GSV")}):
+        msgs = [m for m in of(parsed, "GSV") if (m.talker, str(m.signalID)) == key]
         assert [m.msgNum for m in msgs] == list(range(1, len(msgs) + 1))
         assert all(m.numMsg == len(msgs) for m in msgs)
         rows = {}
@@ -63,7 +64,16 @@ def gsv_table(parsed):
                 if svid not in (None, ""):
                     rows[svid] = (getattr(m, f"elv_{i:02d}"), getattr(m, f"az_{i:02d}"), getattr(m, f"cno_{i:02d}"))
         assert all(m.numSV == len(rows) for m in msgs)
-        table[talker] = rows
+        groups[key] = rows
+    return groups
+
+
+def gsv_table(parsed):
+    """{talker: {svid: (elv, az, cno)}} over every signal group (each satellite in one)."""
+    table = {}
+    for (talker, _), rows in gsv_groups(parsed).items():
+        assert not set(rows) & set(table.get(talker, {}))
+        table.setdefault(talker, {}).update(rows)
     return table
 
 
@@ -246,3 +256,35 @@ def test_writer_output_reads_back_as_a_stream():
     expected = sum(len(epoch_sentences(r)) for r in records)
     assert len(got) == expected
     assert [m.quality for m in got if m.msgID == "GGA"] == [1, 0]
+
+
+def test_gsv_signal_ids_name_each_satellites_primary_signal():
+    # The bundled F9P log's last fix: satellites whose strongest signal is Galileo E5b or
+    # GLONASS L2 beside the L1 ones — each listed under the signal ID that pynmeagps' table
+    # names for its signal (before, every one was listed as L1 / E1).
+    from pynmeagps.nmeatypes_decodes import SIGNALID
+
+    from conftest import BUNDLED_LOG
+    from skyvis import replay
+    from skyvis.output import epoch_record
+
+    names = {"GPS": "GPS", "Galileo": "Galileo", "BeiDou": "BeiDou", "QZSS": "QZSS", "GLONASS": "GLONASS"}
+
+    def norm(text):
+        return re.sub(r"[^A-Z0-9]", "", text.upper())
+    record = epoch_record([e for e in replay(BUNDLED_LOG) if e.fix][-1])
+    groups = gsv_groups(parse_all(epoch_sentences(record)))
+    system_of_talker = {"GP": "1", "GL": "2", "GA": "3", "GB": "4", "GQ": "5"}
+    seen = set()
+    for (talker, signal), rows in groups.items():
+        label = SIGNALID[(system_of_talker[talker], signal)]
+        for svid in rows:
+            (s,) = [x for x in record["sats"] if names.get(x["gnss"]) and x["sv"] + (64 if x["gnss"] == "GLONASS" else 0)
+                    == svid and {"GPS": "GP", "GLONASS": "GL", "Galileo": "GA", "BeiDou": "GB",
+                                 "QZSS": "GQ"}[x["gnss"]] == talker]
+            if s["sig"] is None:
+                continue  # not tracked: the system's L1 group
+            sig = norm(s["sig"].split()[0])  # "B1I D1" -> B1I, "E5bQ" -> E5BQ, "E1C" -> E1C
+            assert sig in norm(label) or sig[:-1] in norm(label), (s["sig"], label)  # E1C in "E1 B/C"
+            seen.add((s["gnss"], signal))
+    assert {("Galileo", "2"), ("GLONASS", "3")} <= seen  # E5b and L2 OF groups, beside the L1 ones

@@ -276,7 +276,7 @@ def _csv_matches_jsonl(csv_text: str, records: list[dict]) -> None:
             row = next(it)
             assert float(row["tow"]) == pytest.approx(r["tow"], abs=1e-6)
             assert (row["gnss"], int(row["sv"])) == (s["gnss"], s["sv"])
-            assert row["tracked"] == str(s["tracked"]) and row["used"] == str(s["used"])
+            assert row["tracked"] == str(int(s["tracked"])) and row["used"] == str(int(s["used"]))
             assert int(row["nsat_used"]) == r["nsat_used"]
 
 
