@@ -273,7 +273,7 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     (["--skymask", "off", "--skymask-window", "900"], "--skymask-window needs a skymask estimator"),
     (["--skymask", "off", "--skymask-label-margin", "3"], "--skymask-label-margin needs a skymask estimator"),
     (["--reference", "@REF@"], "--reference is drawn in the error plot"),
-    (["--truth", "@TRUTH@"], "--truth is used by --plot"),
+    (["--truth", "@TRUTH@"], "--truth does nothing here"),
     (["--tle-max", "5"], "--tle-max needs --tle"),
     (["--baudrate", "9600"], "--baudrate applies to a serial port"),
     (["--timeout", "0"], "must be in (0, 3600] seconds"),

@@ -215,8 +215,9 @@ def _leo_source(args: argparse.Namespace, truth):
     from skyvis.sim.simulator import LEAP_S
 
     if truth is None:
-        raise SkyvisError("--tle needs --truth FILE: LEO visibility comes from the simulator until receivers "
-                          "measure LEO signals")
+        raise SkyvisError("--tle needs --truth FILE (a skyvis-sim .truth.jsonl): no receiver here measures LEO "
+                          "signals, so their visibility comes from the simulator's city model; on a real log "
+                          "there is none to take")
     if args.tle_max is None:
         args.tle_max = 200
     if args.tle_max < 1:
@@ -317,7 +318,8 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
     if args.reference and not args.plot:
         raise SkyvisError("--reference is drawn in the error plot: it needs --plot DIR")
     if args.truth and not (args.plot or args.tle):
-        raise SkyvisError("--truth is used by --plot (the true skymask) and --tle (LEO visibility): give one")
+        raise SkyvisError("--truth does nothing here: it is read only with --plot (to draw the true skymask) "
+                          "or --tle (for the LEO satellites' visibility); add one of them, or leave --truth out")
     if args.tle_max is not None and not args.tle:
         raise SkyvisError("--tle-max needs --tle")
     for given, name in ((args.baudrate, "--baudrate"), (args.timeout, "--timeout"),
