@@ -198,14 +198,15 @@ class Engine:
         if weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {', '.join(WEIGHTINGS)}, not {weighting!r}")
         elevation_mask_deg = _args.real("elevation_mask_deg", elevation_mask_deg, -90.0, 90.0, hi_open=True)
-        if _args.real("raim_alpha", raim_alpha) not in (1e-2, 1e-3, 1e-4):
-            raise ValueError(f"raim_alpha must be 1e-2, 1e-3 or 1e-4, not {raim_alpha}")
+        alpha = _args.real("raim_alpha", raim_alpha)
+        raim_alpha = next((a for a in (1e-2, 1e-3, 1e-4) if abs(alpha - a) <= 1e-6 * a), None)  # float32 too
+        if raim_alpha is None:
+            raise ValueError(f"raim_alpha must be 1e-2, 1e-3 or 1e-4, not {alpha}")
         max_exclusions = _args.whole("max_exclusions", max_exclusions, 0, 255)
         wls_ne_max_pdop = _args.real("wls_ne_max_pdop", wls_ne_max_pdop, 0.0, lo_open=True)
-        for name, flag in (("raim", raim), ("ionosphere", ionosphere), ("troposphere", troposphere),
-                           ("positioning", positioning)):
-            if not isinstance(flag, (bool, np.bool_)):
-                raise TypeError(f"{name} must be True or False, not {flag!r}")
+        raim, ionosphere, troposphere, positioning = (
+            _args.flag(name, flag) for name, flag in (("raim", raim), ("ionosphere", ionosphere),
+                                                       ("troposphere", troposphere), ("positioning", positioning)))
         self.options = dict(mode=mode, weighting=weighting, elevation_mask_deg=elevation_mask_deg,
                             systems=systems, raim=raim, raim_alpha=raim_alpha,
                             max_exclusions=max_exclusions, wls_ne_max_pdop=wls_ne_max_pdop, ionosphere=ionosphere,
@@ -302,10 +303,14 @@ class Engine:
 
     def feed(self, data: Any) -> list[EpochResult]:
         """Feed bytes (bytes, bytearray, memoryview, uint8 numpy array); returns completed epochs."""
-        if not (isinstance(data, (bytes, bytearray, memoryview))
-                or (isinstance(data, np.ndarray) and data.dtype == np.uint8)):
-            raise TypeError(f"feed() takes bytes, bytearray, memoryview or a uint8 array, not {type(data).__name__}")
-        out = self._core.feed(data)
+        try:
+            view = memoryview(data)  # any buffer: bytes, bytearray, mmap, array('B'), numpy
+        except TypeError:
+            raise TypeError(f"feed() takes bytes or another buffer of bytes, not {type(data).__name__}") from None
+        if view.itemsize != 1 or not view.c_contiguous:
+            raise TypeError("feed() takes a contiguous buffer of bytes (itemsize 1): copy a strided one "
+                            "with bytes(...) first")
+        out = self._core.feed(view)
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
 
@@ -326,7 +331,7 @@ class Engine:
                    else type(meas).__name__)
             raise TypeError(f"meas must be a 1-D array of dtype MEASUREMENT_DTYPE, not a {got}")
         week = _args.whole("week", week, 0, 65535)
-        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0, hi_open=True)
+        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0)
         out = self._core.process_measurements(week, tow, np.ascontiguousarray(meas))
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
@@ -354,8 +359,10 @@ class Engine:
             counts = self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
         except ValueError as exc:
             raise SourceError(str(exc)) from None
-        key = os.fspath(path)
-        self.nav_same_day[key] = self.nav_same_day.get(key, False) or bool(counts.pop("same_day"))
+        same_day = bool(counts.pop("same_day"))
+        if centre is not None:  # a load of every set says nothing of the day
+            key = os.fspath(path)
+            self.nav_same_day[key] = self.nav_same_day.get(key, False) or same_day
         if counts["malformed"]:  # records skipped: reported, never silently lost
             self.input_damage[os.fspath(path)] = {"malformed_records": counts["malformed"],
                                                   "first_error_line": counts["first_error_line"]}
@@ -390,7 +397,7 @@ class Engine:
         if rx is None or rx.size != 3 or not np.all(np.isfinite(rx)):
             raise ValueError(f"rx_ecef_m must be 3 finite ECEF coordinates [m], not {rx_ecef_m!r}")
         week = _args.whole("week", week, 0, 65535)
-        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0, hi_open=True)
+        tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0)
         return self._core.predict_satellites(week, tow, rx.tolist(), systems_mask(systems))
 
     def clear_ephemerides(self) -> None:

@@ -219,7 +219,9 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
     runs out of valid ephemerides."""
     from skyvis import rinex_obs
 
-    load_nav_files(engine, nav, None)  # fail early on a bad navigation file
+    # Fail early on a bad navigation file, on a scratch engine: every set (and any day's header)
+    # must not reach this one, which loads the sets nearest each epoch below.
+    load_nav_files(Engine(positioning=False), nav, None)
     centre = None
     with rinex_obs.read_obs(source) as reader:
         # RINEX epochs are GPS time with no receiver leap second: take the observation or

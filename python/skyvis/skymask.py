@@ -237,7 +237,9 @@ class Accumulator:
         """Motion detection from a receiver position [m, any Cartesian frame]; True when it
         cleared stored points. ``up``: the local vertical (normalised here), whose component of
         the distance is left out — the engine passes the geocentric radius, so a fix's height
-        swings do not count as motion; None: 3D distance."""
+        swings do not count as motion; None: 3D distance. A non-finite position is a
+        ValueError here (the C++ Accumulator ignores it: the engine skips epochs without a
+        fix)."""
         x = _numbers("xyz_m", xyz_m)
         if x.size != 3 or not np.all(np.isfinite(x)):
             raise ValueError(f"a position has 3 finite coordinates [m], not {xyz_m!r}")

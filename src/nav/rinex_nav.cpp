@@ -334,6 +334,7 @@ Status RinexNavReader::convert_kepler(EphemerisStore& store) {
 
   const bool gal = sys == NavSystem::Galileo, bds = sys == NavSystem::BeiDou;
   const bool qzss = sys == NavSystem::Qzss;
+  bool other_message = false;  // a Galileo record of the message not loaded
   KeplerEphemeris e;
   e.gnss_id = gal ? kGnssGalileo : bds ? kGnssBeidou : qzss ? kGnssQzss : kGnssGps;
   e.sv_id = static_cast<std::uint8_t>(ep.prn);  // QZSS Jnn = PRN 192 + nn = u-blox svId nn
@@ -395,10 +396,7 @@ Status RinexNavReader::convert_kepler(EphemerisStore& store) {
     e.tgd_s[1] = v[26];  // BGD(E1,E5b)
     e.iodc = e.iode;
     e.fit_interval_h = 4.0;
-    if (fnav != (options_.galileo == GalileoNavMessage::Fnav)) {
-      ++stats_[sys].skipped;
-      return Status::Ok;
-    }
+    other_message = fnav != (options_.galileo == GalileoNavMessage::Fnav);  // skipped below
   } else if (bds) {
     long aodc = 0;
     if (!as_int(v[28], 0, 31, aodc)) return bad(28);
@@ -417,7 +415,8 @@ Status RinexNavReader::convert_kepler(EphemerisStore& store) {
 
   double toe_gps_s = static_cast<double>(e.week + week_offset) * kWeek_s + e.toe_s;
   if (bds) toe_gps_s -= kBdtMinusGpst_s;
-  if (!in_window(toe_gps_s, sys)) {
+  // in_window first: the other Galileo message still dates the file (nearest_toe_s).
+  if (!in_window(toe_gps_s, sys) || other_message) {
     ++stats_[sys].skipped;
     return Status::Ok;
   }

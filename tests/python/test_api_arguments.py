@@ -155,6 +155,52 @@ def test_nan_geometry_is_refused_not_simulated_as_open_sky(tmp_path):
     text = text.replace("../../shared/data/ubx/f9p_sfrbx_only_3h.ubx", str(ephemeris))
     bad = tmp_path / "nan.toml"
     bad.write_text(text.replace("street_width_m = 12", "street_width_m = nan"), encoding="utf-8")
-    if ephemeris.is_file():
-        with pytest.raises(scenario_mod.ScenarioError, match="street_width_m must be a finite number"):
-            scenario_mod.load(bad)
+    if not ephemeris.is_file():
+        pytest.skip("../shared/data absent")
+    with pytest.raises(scenario_mod.ScenarioError, match="street_width_m must be a finite number"):
+        scenario_mod.load(bad)
+
+
+def test_numpy_scalars_and_other_buffers_are_taken():
+    # Found in review: the first checks refused what worked before.
+    import array
+    import mmap
+
+    eng = skyvis.Engine(raim_alpha=np.float32(1e-3), raim=1, cn0_threshold=np.array(30.0),
+                        elevation_mask_deg=np.float32(10.0), max_exclusions=np.int64(2))
+    assert eng.options["raim_alpha"] == 1e-3
+    data = BUNDLED_LOG.read_bytes()
+    epochs = len(skyvis.Engine().feed(data))
+    assert len(skyvis.Engine().feed(array.array("B", data))) == epochs
+    with open(BUNDLED_LOG, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+        assert len(skyvis.Engine().feed(m)) == epochs
+    strided = np.zeros(2 * len(data), np.uint8)
+    strided[::2] = np.frombuffer(data, np.uint8)
+    with pytest.raises(TypeError, match="contiguous"):  # read as if packed, it lost the whole log
+        skyvis.Engine().feed(strided[::2])
+    for kw in (dict(max_exclusions=10**400), dict(cn0_threshold=10**400)):
+        with pytest.raises(ValueError):
+            skyvis.Engine(**kw)
+    eng.process_measurements(2300, 604800.0, np.zeros(0, dtype=MEASUREMENT_DTYPE))  # the week's end, as the core
+
+
+def test_a_rinex_replay_says_when_a_navigation_file_is_another_days(tmp_path):
+    import subprocess
+    import sys
+
+    hk = ROOT.parent / "shared" / "data" / "rinex" / "hk_tst_2019_urban_drive" / "COM3_190428_124409.obs"
+    if not hk.is_file():
+        pytest.skip("../shared/data absent")
+    lines = hk.read_text(encoding="ascii", errors="replace").splitlines(keepends=True)
+    end = next(i for i, line in enumerate(lines) if "END OF HEADER" in line)
+    starts = [i for i in range(end + 1, len(lines)) if lines[i].startswith(">")]
+    cut = tmp_path / "ten.obs"
+    cut.write_text("".join(lines[:starts[10]]), encoding="ascii")
+    nav = ROOT / "tests" / "data" / "zed_f9p_sfrbx_navpvt_19s.nav"  # 2020, the observations 2019
+    eng = skyvis.Engine()
+    assert not any(e.fix for e in skyvis.replay(cut, engine=eng, nav=nav))
+    assert eng.nav_same_day == {str(nav): False}
+    proc = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", str(cut), "--nav", str(nav), "-q"],
+                          capture_output=True, timeout=120)
+    assert b"holds no ephemeris within a day of the log" in proc.stderr
+    assert b"nor in the --nav files" in proc.stderr

@@ -269,9 +269,12 @@ def test_gsv_signal_ids_name_each_satellites_primary_signal():
     from skyvis.output import epoch_record
 
     names = {"GPS": "GPS", "Galileo": "Galileo", "BeiDou": "BeiDou", "QZSS": "QZSS", "GLONASS": "GLONASS"}
-
-    def norm(text):
-        return re.sub(r"[^A-Z0-9]", "", text.upper())
+    # u-blox signal name -> the words pynmeagps' label has for that signal (written here, not
+    # taken from skyvis' table; "L2 CL" is not in "L2 CM", "L5 I" not in "L5 Q")
+    words = {"L1C/A": "L1C/A", "L2CL": "L2 CL", "L2CM": "L2 CM", "L5I": "L5 I", "L5Q": "L5 Q", "L1S": "L1S",
+             "E1C": "E1", "E1B": "E1", "E5aI": "E5 a", "E5aQ": "E5 a", "E5bI": "E5 b", "E5bQ": "E5 b",
+             "B1I D1": "B1I", "B1I D2": "B1I", "B2I D1": "B2I", "B2I D2": "B2I", "B1Cp": "B1 C", "B1Cd": "B1 C",
+             "B2ap": "B2 a", "B2ad": "B2 a", "L1OF": "L1 OF", "L2OF": "L2 OF"}
     record = epoch_record([e for e in replay(BUNDLED_LOG) if e.fix][-1])
     groups = gsv_groups(parse_all(epoch_sentences(record)))
     system_of_talker = {"GP": "1", "GL": "2", "GA": "3", "GB": "4", "GQ": "5"}
@@ -284,7 +287,6 @@ def test_gsv_signal_ids_name_each_satellites_primary_signal():
                                  "QZSS": "GQ"}[x["gnss"]] == talker]
             if s["sig"] is None:
                 continue  # not tracked: the system's L1 group
-            sig = norm(s["sig"].split()[0])  # "B1I D1" -> B1I, "E5bQ" -> E5BQ, "E1C" -> E1C
-            assert sig in norm(label) or sig[:-1] in norm(label), (s["sig"], label)  # E1C in "E1 B/C"
+            assert words[s["sig"]] in label, (s["sig"], label)
             seen.add((s["gnss"], signal))
     assert {("Galileo", "2"), ("GLONASS", "3")} <= seen  # E5b and L2 OF groups, beside the L1 ones

@@ -409,19 +409,11 @@ def test_parameters_beyond_the_numerics_are_refused():
     for kw in (dict(method="svm", sigma_deg=5.0), dict(p=1.0), dict(p=1e-13)):
         with pytest.raises(ValueError, match="out of range"):
             sm.estimate(az, el, los, **kw)
+    with pytest.raises(ValueError, match="out of range"):
+        sm.estimate(az, el, los, method="svm", sigma_deg=6.99)  # the documented limit is 7°
     # At the smallest σ accepted, the boundary lies between the two satellites' elevations.
-    assert 50.0 < sm.estimate(az, el, los, method="svm", sigma_deg=_core_min_sigma())[99] < 80.0
+    assert 50.0 < sm.estimate(az, el, los, method="svm", sigma_deg=7.0)[99] < 80.0
     sm.estimate(az, el, los, p=1e-12)  # the smallest p: accepted
-
-
-def _core_min_sigma():
-    for s in np.arange(5.0, 10.01, 0.5):  # the smallest σ the core takes
-        try:
-            sm.estimate([1.0], [2.0], [True], method="svm", sigma_deg=float(s))
-            return float(s)
-        except ValueError:
-            continue
-    raise AssertionError("no σ in [5°, 10°] accepted")
 
 
 def test_height_swings_are_no_motion_given_the_vertical():

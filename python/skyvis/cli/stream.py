@@ -408,6 +408,7 @@ def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: b
     if stats["epochs"] > 0 and stats["epochs_with_fix"] == 0 and not any(engine.ephemeris_count().values()):
         hint = "" if args.nav else ": give --nav with RINEX navigation files of the log's day"
         where = "the observation file" if stats["frames"] == 0 else "the log (no RXM-SFRBX)"
+        where += " nor in the --nav files" if args.nav else ""
         sys.stderr.write(f"{PROG}: warning: no broadcast ephemeris for any satellite in {where}{hint}; "
                          "no epoch has a position\n")
 
