@@ -302,7 +302,8 @@ class Engine:
         self.options["svm_model"] = where
 
     def feed(self, data: Any) -> list[EpochResult]:
-        """Feed bytes (bytes, bytearray, memoryview, uint8 numpy array); returns completed epochs."""
+        """Feed bytes (bytes, bytearray, memoryview, mmap, a uint8 numpy array: any contiguous
+        buffer of bytes; TypeError otherwise); returns completed epochs."""
         try:
             view = memoryview(data)  # any buffer: bytes, bytearray, mmap, array('B'), numpy
         except TypeError:

@@ -37,9 +37,10 @@ struct SkymaskConfig {
 
 /// Label margin of the C/N0 rule [dB]: this project's choice, not the papers' (chosen on the
 /// training sites): within 5 dB of the threshold the rule's labels are close to guesses, since
-/// a strong reflection and a faded direct signal both land there. Leaving those satellites out takes the C/N0-labelled skymask from 10.7 to
-/// 8.1 pp (spline) and 9.3 to 7.3 pp (SVM). The SVM's labels are kept as they are (margin 0):
-/// at its margin of 1 the training-site errors grow.
+/// a strong reflection and a faded direct signal both land there. Leaving those satellites out
+/// takes the C/N0-labelled skymask from 10.7 to 8.1 pp (spline) and 9.3 to 7.3 pp (SVM). The
+/// SVM's labels are kept as they are (margin 0): at its margin of 1 the training-site errors
+/// grow.
 constexpr float kCn0LabelMarginDb = 5.0f;
 
 /// Extra sky points per epoch, pulled by the stage (a side input with its own clock: it is asked
