@@ -19,6 +19,16 @@ struct Collect final : skyvis::EpochSink {
   void on_epoch(const skyvis::EpochResult& e) override { epochs.push_back(e); }
 };
 
+/// An engine of `cfg` that has been fed the whole bundled log (and flushed) into `sink`.
+std::unique_ptr<skyvis::Engine> fed_the_bundled_log(Collect& sink, const skyvis::EngineConfig& cfg = {}) {
+  Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  auto engine = std::make_unique<skyvis::Engine>(cfg);
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  return engine;
+}
+
 std::vector<skyvis::EpochResult> run(const Bytes& d, std::size_t chunk, skyvis::EngineStats* stats = nullptr) {
   auto engine = std::make_unique<skyvis::Engine>();
   Collect sink;
@@ -113,12 +123,8 @@ TEST_CASE("every_shared_log_replays") {
 TEST_CASE("engine_decodes_ephemerides_from_its_stream") {
   // ../shared/data/README.md (and RTKLIB convbin on the same log): only 3 GPS ephemerides are
   // complete in this log; convbin also writes 4 BeiDou and 8 GLONASS sets.
-  Bytes d;
-  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
-  auto engine = std::make_unique<skyvis::Engine>();
   Collect sink;
-  engine->feed(d.data(), d.size(), sink);
-  engine->flush(sink);
+  auto engine = fed_the_bundled_log(sink);
   const skyvis::nav::EphemerisStore& store = engine->ephemerides();
   auto count = [&](std::uint8_t gnss, int max_sv) {
     int n = 0;
@@ -245,12 +251,8 @@ TEST_CASE("the_engine_refuses_reentry_and_says_what_it_refused") {
 TEST_CASE("an_epoch_without_an_estimate_has_no_skymask_values") {
   // Found in review: an epoch without labelled satellites kept the previous epoch's mask and
   // visibility; an SVM classifier without a model labelled nothing and said nothing.
-  Bytes d;
-  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
-  auto engine = std::make_unique<skyvis::Engine>();
   Collect sink;
-  engine->feed(d.data(), d.size(), sink);
-  engine->flush(sink);
+  auto engine = fed_the_bundled_log(sink);
   REQUIRE(sink.epochs.back().skymask.valid);
   // A week later with no measurements: every ephemeris is out of date, nothing is labelled.
   const std::uint16_t week = static_cast<std::uint16_t>(sink.epochs.back().week + 1);
@@ -263,9 +265,8 @@ TEST_CASE("an_epoch_without_an_estimate_has_no_skymask_values") {
 
   skyvis::EngineConfig svm;
   svm.classify.method = skyvis::classify::Method::Svm;
-  auto no_model = std::make_unique<skyvis::Engine>(svm);
   Collect out;
-  no_model->feed(d.data(), d.size(), out);
+  auto no_model = fed_the_bundled_log(out, svm);
   REQUIRE(!out.epochs.empty());
   for (const auto& e : out.epochs) {
     CHECK(e.classify_status == skyvis::Status::InvalidArgument);
