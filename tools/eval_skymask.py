@@ -21,7 +21,8 @@ the 2024 GNSS element sets at --tle-time, visibility against the true skymask):
   5. what the labels leave open, per configuration: the interval the points within ±5° / ±15°
      bound the boundary to at each azimuth, its width and how often the truth lies outside it
      (the information an estimate from binary labels starts from), beside the error of the true
-     skymask sampled at the points' azimuths (what azimuth coverage alone would allow);
+     skymask sampled at the points' azimuths (what azimuth coverage alone would allow), also
+     for every visible LEO satellite rather than --tle-max of them;
   6. Fig. 15: estimated sky visibility against classification accuracy at the points of lowest,
      middle and highest true visibility (k random satellites flipped, `--runs` runs per level).
 """
@@ -93,15 +94,9 @@ def sampled_truth(mask, az):
     return np.interp(grid, a, np.interp(a, grid, mask, period=360.0), period=360.0)
 
 
-def score(loc: Location, point_sets, sm) -> Optional[dict]:
-    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}, and under
-    "open" {half width: (mean interval width °, share of azimuths with the truth outside it)}
-    (label_interval, averaged over the estimates) and "sampled" (mean |Δel| ° of sampled_truth);
-    None when no epoch had a labelled satellite (the engine labels nothing before its first
-    position)."""
-    if not point_sets:
-        return None
-    out = {}
+def label_stats(loc: Location, point_sets) -> dict:
+    """{"open": {half width: (mean interval width °, share of azimuths with the truth outside
+    it)}, "sampled": mean |Δel| ° of sampled_truth}, averaged over the point sets."""
     opened = {w: [] for w in OPEN_HALF_WIDTHS}
     sampled = []
     for az, el, los in point_sets:
@@ -110,8 +105,18 @@ def score(loc: Location, point_sets, sm) -> Optional[dict]:
             low, high = label_interval(az, el, los, w)
             outside = (loc.mask < low) | (loc.mask > high)
             opened[w].append((float(np.mean(np.clip(high - low, 0.0, None))), float(np.mean(outside))))
-    out["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
-    out["sampled"] = float(np.mean(sampled))
+    return {"open": {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}, "sampled": float(np.mean(sampled))}
+
+
+def score(loc: Location, point_sets, sm) -> Optional[dict]:
+    """{method: (visibility per estimate, |Δel| of every estimate concatenated)}, and under
+    "open" {half width: (mean interval width °, share of azimuths with the truth outside it)}
+    (label_interval, averaged over the estimates) and "sampled" (mean |Δel| ° of sampled_truth);
+    None when no epoch had a labelled satellite (the engine labels nothing before its first
+    position)."""
+    if not point_sets:
+        return None
+    out = label_stats(loc, point_sets)
     for m in METHODS:
         vis, dels = [], []
         for az, el, los in point_sets:
@@ -234,9 +239,11 @@ def sensitivity(locs, sm, runs: int, seed: int = 1) -> None:
             print(f"| {label} | {loc.name} | {sm.sky_visibility(loc.mask) * 100:.1f} | {m} | " + " | ".join(cells) + " |")
 
 
-def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -> None:
+def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary, labels_only) -> None:
     """Configurations 1–3b for one GNSS sky: `gnss_points(loc, epoch)` and `leo_points(loc,
-    epoch)` (None: no LEO) give (az, el, los) with the true visibility."""
+    epoch, max_points)` (None: no LEO) give (az, el, los) with the true visibility. Into
+    `labels_only` (name: label_stats means) goes what every visible LEO satellite's label would
+    leave open, which no estimate takes (more points than the core's capacity)."""
     every = args.every
     first, last = locs[0].epochs[0], locs[0].epochs[-1]
     rate_s = (locs[0].epochs[1]["tow"] - first["tow"]) if len(locs[0].epochs) > 1 else 1.0
@@ -253,13 +260,25 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
             sets = []
             for e in loc.epochs[::every]:
                 az, el, los = gnss_points(loc, e)
-                la, le, ll = leo_points(loc, e)
+                la, le, ll = leo_points(loc, e, args.tle_max)
                 n_leo.append(len(la))
                 sets.append((np.r_[az, la], np.r_[el, le], np.r_[los, ll]))
             results.append(score(loc, sets, sm))
         summary[f"GNSS ({sky}) + LEO, single epoch, perfect"] = print_table(
             f"2. GNSS ({sky}) + LEO, single epoch, perfect classification (paper 001 Table 5); LEO {args.tle_time}, "
             f"{np.mean(n_leo):.0f} LEO points per epoch on average", locs, results, sm)
+        stats, n_all = [], []
+        for loc in locs:
+            sets = []
+            for e in loc.epochs[::every]:
+                az, el, los = gnss_points(loc, e)
+                la, le, ll = leo_points(loc, e, None)
+                n_all.append(len(la))
+                sets.append((np.r_[az, la], np.r_[el, le], np.r_[los, ll]))
+            stats.append(label_stats(loc, sets))
+        labels_only[f"GNSS ({sky}) + every visible LEO ({np.mean(n_all):.0f} an epoch), single epoch"] = {
+            "open": {w: tuple(np.mean([st["open"][w] for st in stats], axis=0)) for w in OPEN_HALF_WIDTHS},
+            "sampled": float(np.mean([st["sampled"] for st in stats]))}
 
     results = []
     for loc in locs:
@@ -280,7 +299,7 @@ def perfect_tables(locs, sky: str, gnss_points, leo_points, args, sm, summary) -
                 t = e["week"] * 604800.0 + e["tow"]
                 az, el, los = gnss_points(loc, e)
                 if round(t - t0) % args.leo_every == 0:
-                    la, le, ll = leo_points(loc, e)
+                    la, le, ll = leo_points(loc, e, args.tle_max)
                     az, el, los = np.r_[az, la], np.r_[el, le], np.r_[los, ll]
                 acc.add(t, az, el, los)
             thinned.append(acc.thinned_full + acc.dropped_full)
@@ -303,7 +322,7 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
     leo = None
     if leo_tles:
         leo_sats = LeoConstellation(leo_tles)
-        leo = lambda loc, e: tle_points(loc, e, leo_sats, tle_start_s, args.tle_max)  # noqa: E731
+        leo = lambda loc, e, n: tle_points(loc, e, leo_sats, tle_start_s, n)  # noqa: E731
 
     # The sky a multi-GNSS receiver sees: every GPS, GLONASS, Galileo, BeiDou and QZSS satellite
     # of the element sets at --tle-time, visibility against the true skymask.
@@ -311,10 +330,13 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
 
     # The simulator's sky: the satellites of the scenario's broadcast ephemerides, with the
     # visibility its ray tracing gave.
-    perfect_tables(locs, "simulated, " + args.sim_systems, lambda loc, e: truth_points(e), leo, args, sm, summary)
+    labels_only = {}
+    perfect_tables(locs, "simulated, " + args.sim_systems, lambda loc, e: truth_points(e), leo, args, sm, summary,
+                   labels_only)
     if gnss_tles:
         perfect_tables(locs, f"GPS+GLO+GAL+BDS+QZSS, {len(gnss_tles)} TLEs",
-                       lambda loc, e: tle_points(loc, e, gnss_sats, tle_start_s), leo, args, sm, summary)
+                       lambda loc, e: tle_points(loc, e, gnss_sats, tle_start_s), leo, args, sm, summary,
+                       labels_only)
 
     if not args.no_replay:
         for classifier in ("cn0", "svm"):
@@ -341,11 +363,12 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
           "mislead a local rule). An estimator's |Δel| below the width's half comes from what it "
           "assumes of the skyline between the points. Last column: the |Δel| of the true skymask known "
           "exactly at the points' azimuths and interpolated linearly between them — what azimuth "
-          "coverage alone would allow.\n")
+          "coverage alone would allow. The rows with every visible LEO satellite have no estimate "
+          "(more points than the core's capacity): they show what the points beyond --tle-max would add.\n")
     print("| configuration | " + " | ".join(f"±{w:g}° width ° / truth outside %" for w in OPEN_HALF_WIDTHS)
           + " | truth at the points' azimuths \\|Δel\\| ° |")
     print("|---|" + "---:|" * (len(OPEN_HALF_WIDTHS) + 1))
-    for name, row in summary.items():
+    for name, row in [*summary.items(), *labels_only.items()]:
         print(f"| {name} | " + " | ".join(f"{row['open'][w][0]:.1f} / {row['open'][w][1] * 100:.0f}"
                                           for w in OPEN_HALF_WIDTHS) + f" | {row['sampled']:.1f} |")
 

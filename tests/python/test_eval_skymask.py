@@ -107,6 +107,17 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
                 outs.append(not lo <= mask[i] <= hi)
         assert width == pytest.approx(np.mean(widths), abs=0.06), h
         assert outside == pytest.approx(100 * np.mean(outs), abs=0.6), h
+    # Every visible LEO satellite: a superset of the --tle-max ones, so its intervals can only be
+    # narrower (a point added raises the NLOS floor or lowers the LOS ceiling, never widens).
+    def open_row(words):
+        (line,) = [x for x in open_rows.splitlines() if x.startswith("| GNSS (simulated") and words in x]
+        return [[float(v) for v in c.split("/")] for c in line.strip("|").split("|")[1:3]]
+    capped = open_row(") + LEO, single epoch")
+    every = open_row(") + every visible LEO")
+    assert re.search(r"\+ every visible LEO \((\d+) an epoch\)", open_rows)
+    assert int(re.search(r"every visible LEO \((\d+) an epoch\)", open_rows)[1]) > 200  # more than --tle-max
+    for (w_every, _), (w_capped, _) in zip(every, capped):
+        assert w_every <= w_capped + 0.05
 
 
 def test_label_interval_on_a_hand_made_sky():
