@@ -97,7 +97,10 @@ Engine::Engine(const EngineConfig& config, Capacities) : config_(config) {
   const Status position = position_.configure(config.position);
   classify_.configure(config.classify);
   const Status skymask = set_skymask_config(config.skymask);
-  init_status_ = position == Status::Ok && skymask == Status::Ok ? Status::Ok : Status::InvalidArgument;
+  // A NaN or negative tolerance would match no NAV-PVT / NAV-SAT to its epoch: the default stays.
+  const bool tolerance_ok = config.epoch_match_tolerance_s >= 0.0 && config.epoch_match_tolerance_s <= 1.0;
+  if (!tolerance_ok) config_.epoch_match_tolerance_s = EngineConfig{}.epoch_match_tolerance_s;
+  init_status_ = position == Status::Ok && skymask == Status::Ok && tolerance_ok ? Status::Ok : Status::InvalidArgument;
 }
 
 Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {

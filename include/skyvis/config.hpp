@@ -181,6 +181,17 @@ static_assert(kMaxGpsSats <= 63 && kMaxGalileoSats <= 63 && kMaxBeidouSats <= 63
               "satellite numbers are 6-bit in the navigation messages");
 static_assert(kMaxSvmPoints >= 2 && kMaxSupportVectors >= 1 && kMaxSvmFeatures >= 1,
               "an SVM needs two training points, one support vector and one feature");
+static_assert(kMaxUbxPayload >= 16 + 32 * kMaxMeasurements,
+              "SKYVIS_MAX_UBX_PAYLOAD must hold a RAWX of SKYVIS_MAX_MEASUREMENTS (16 + 32 per measurement): "
+              "a longer RAWX is skipped as noise, its whole epoch lost");
+static_assert(kMaxGpsSats >= 1 && kMaxQzssSats >= 1 && kMaxGalileoSats >= 1 && kMaxBeidouSats >= 1 &&
+                  kMaxGlonassSats >= 1,
+              "every SKYVIS_MAX_*_SATS is at least 1 (a system not used is left out with --systems, not here)");
+static_assert(kMaxNavSatSvs >= 1 && kMaxMonVerExtensions >= 1 && kMaxMessageTypes >= 1 && kMaxSkySatellites >= 1 &&
+                  kMaxCn0Thresholds >= 1,
+              "SKYVIS_MAX_NAVSAT_SVS, _MONVER_EXTENSIONS, _MESSAGE_TYPES, _SKY_SATELLITES, _CN0_THRESHOLDS >= 1");
+static_assert(kMaxSkymaskPoints >= 16 && kMaxSkymaskPoints <= 32767,
+              "SKYVIS_MAX_SKYMASK_POINTS in [16, 32767]: the estimators add virtual points, bounds are int16 indices");
 
 /// Every capacity above as one type. The Engine's constructor takes it (engine.hpp), so code
 /// that constructs an Engine with other SKYVIS_MAX_* values than the library it links fails to

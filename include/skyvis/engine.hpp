@@ -36,7 +36,8 @@ class EpochSink {
 
 struct EngineConfig {
   /// Time a NAV message may differ from the RAWX receiver time and still belong to the epoch
-  /// [s]. Receiver clock bias keeps rcvTow within ~1 ms of the navigation epoch.
+  /// [s]. Receiver clock bias keeps rcvTow within ~1 ms of the navigation epoch. In [0, 1];
+  /// another value keeps the default and status() reports InvalidArgument.
   double epoch_match_tolerance_s = 0.05;
   /// Satellite states, corrections and the LS/WLS solve of every epoch.
   solve::PositionConfig position;

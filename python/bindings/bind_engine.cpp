@@ -64,6 +64,7 @@ py::dict nav_stats_dict(const nav::NavStats& n) {
     e["unsupported"] = c.unsupported;
     e["parity_failures"] = c.parity_failures;
     e["malformed"] = c.malformed;
+    e["over_capacity"] = c.over_capacity;
     e["ephemerides_decoded"] = c.ephemerides_decoded;
     e["ephemerides_stored"] = c.ephemerides_stored;
     d[kNames[i]] = e;

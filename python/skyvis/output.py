@@ -348,5 +348,6 @@ def format_counters(stats: dict) -> str:
                 f"  {name:8s} subframes {c['subframes']:6d}, ephemerides {c['ephemerides_stored']:3d} stored, "
                 f"parity/CRC failures {c['parity_failures']}, malformed {c['malformed']}, "
                 f"not decoded {c['unsupported']}"
+                + (f", over capacity {c['over_capacity']} (SKYVIS_MAX_*_SATS of this build)" if c.get("over_capacity") else "")
             )
     return "\n".join(lines) + "\n"

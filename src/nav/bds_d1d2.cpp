@@ -72,8 +72,7 @@ Status BdsD1D2Decoder::decode(const ubx::RxmSfrbx& sf, EphemerisStore& store) {
     ++cnt.unsupported;  // B1C / B2a / B2b frames: other formats
     return Status::Ok;
   }
-  if (sf.svId == 0 || sf.svId > kMaxBeidouSats) {
-    ++cnt.malformed;
+  if (!count_sv_number(sf.svId, kMaxBeidouSats, kSystemSvIds[static_cast<int>(NavSystem::BeiDou)], cnt)) {
     return Status::InvalidArgument;
   }
   if (bch_errors(sf.dwrd.data()) != 0) {

@@ -57,6 +57,18 @@ bool nav_system_of(std::uint8_t gnss_id, NavSystem& out) {
   }
 }
 
+bool count_sv_number(std::uint8_t sv_id, std::size_t capacity, std::uint8_t system_max, NavSystemCounters& cnt) {
+  if (sv_id == 0 || sv_id > system_max) {
+    ++cnt.malformed;
+    return false;
+  }
+  if (sv_id > capacity) {
+    ++cnt.over_capacity;
+    return false;
+  }
+  return true;
+}
+
 void EphemerisStore::clear() {
   for (auto& e : gps_) e = KeplerEphemeris{};
   for (auto& e : qzss_) e = KeplerEphemeris{};

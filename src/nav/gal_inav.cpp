@@ -45,8 +45,7 @@ Status GalInavDecoder::decode(const ubx::RxmSfrbx& sf, EphemerisStore& store) {
     ++cnt.malformed;
     return Status::BadLength;
   }
-  if (sf.svId == 0 || sf.svId > kMaxGalileoSats) {
-    ++cnt.malformed;
+  if (!count_sv_number(sf.svId, kMaxGalileoSats, kSystemSvIds[static_cast<int>(NavSystem::Galileo)], cnt)) {
     return Status::InvalidArgument;
   }
   NavBits<256> page;

@@ -71,8 +71,8 @@ Status GloStringDecoder::decode(const ubx::RxmSfrbx& sf, EphemerisStore& store) 
     ++cnt.malformed;
     return Status::BadLength;
   }
-  if (sf.svId == 0 || sf.svId > kMaxGlonassSats) {
-    ++cnt.malformed;  // includes svId 255: strings before the slot is identified
+  // svId 255 (strings before the slot is identified) counts as malformed
+  if (!count_sv_number(sf.svId, kMaxGlonassSats, kSystemSvIds[static_cast<int>(NavSystem::Glonass)], cnt)) {
     return Status::InvalidArgument;
   }
   StringBits s;

@@ -95,8 +95,8 @@ Status GpsLnavDecoder::decode(const ubx::RxmSfrbx& sf, EphemerisStore& store) {
     return Status::BadLength;
   }
   const std::size_t max_sv = qzss ? kMaxQzssSats : kMaxGpsSats;
-  if (sf.svId == 0 || sf.svId > max_sv) {
-    ++cnt.malformed;
+  const NavSystem system = qzss ? NavSystem::Qzss : NavSystem::Gps;
+  if (!count_sv_number(sf.svId, max_sv, kSystemSvIds[static_cast<int>(system)], cnt)) {
     return Status::InvalidArgument;
   }
   if (parity_errors(sf.dwrd.data()) != 0) {

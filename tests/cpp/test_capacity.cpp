@@ -46,6 +46,28 @@ TEST_CASE("rawx_over_capacity_is_counted") {
   CHECK(engine->stats().messages.size() == 2);  // RAWX and SFRBX in this log
 }
 
+TEST_CASE("navigation_data_beyond_the_satellite_tables_is_over_capacity_not_malformed") {
+  // Found in review: a build with SKYVIS_MAX_GLONASS_SATS=1 counted the other slots' strings as
+  // malformed, as if the stream were damaged. Expected from the frames themselves: GLONASS
+  // (gnssId 6) SFRBX of 4 words from slots 2-32.
+  skyvis::test::Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  std::uint32_t expected = 0;
+  for (const auto& f : skyvis::test::reference_scan(d, skyvis::kMaxUbxPayload)) {
+    if (f.cls == 0x02 && f.id == 0x13 && f.payload[0] == 6 && f.payload[4] == 4 && f.payload[1] >= 2 &&
+        f.payload[1] <= 32)
+      ++expected;
+  }
+  REQUIRE(expected > 0);
+  auto engine = std::make_unique<skyvis::Engine>();
+  Collect sink;
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  const auto& glo = engine->ephemerides().stats()[skyvis::nav::NavSystem::Glonass];
+  CHECK(glo.over_capacity == expected);
+  CHECK(glo.malformed == 0);
+}
+
 TEST_CASE("message_type_table_overflow_is_counted") {
   skyvis::test::Bytes d;
   for (std::uint8_t id = 0x40; id < 0x46; ++id) {

@@ -246,6 +246,15 @@ TEST_CASE("the_engine_refuses_reentry_and_says_what_it_refused") {
   wrong = skyvis::skymask::SkymaskConfig{};
   wrong.svm.C = 0.0f;
   CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
+  // Found in review: a NaN or negative NAV matching tolerance was taken and matched nothing.
+  for (double tolerance : {std::nan(""), -5.0, 2.0}) {
+    skyvis::EngineConfig c;
+    c.epoch_match_tolerance_s = tolerance;
+    CHECK(std::make_unique<skyvis::Engine>(c)->status() == skyvis::Status::InvalidArgument);
+  }
+  skyvis::EngineConfig loose;
+  loose.epoch_match_tolerance_s = 0.5;
+  CHECK(std::make_unique<skyvis::Engine>(loose)->status() == skyvis::Status::Ok);
 }
 
 TEST_CASE("an_epoch_without_an_estimate_has_no_skymask_values") {

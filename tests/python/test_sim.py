@@ -23,6 +23,7 @@ from conftest import ROOT, SHARED
 SCENARIOS = ROOT / "scenarios"
 SFRBX_LOG = SHARED / "ubx" / "f9p_sfrbx_only_3h.ubx"
 BUILDINGS = SHARED / "buildings" / "shibuya_plateau" / "phase2_geometry_buildings.gpkg"
+HK_NAV = [SHARED / "rinex" / "hk_tst_2019_urban_drive" / n for n in ("hksc1180.19n", "hksc1180.19b")]
 needs_shared = pytest.mark.skipif(not SFRBX_LOG.exists(), reason="../shared/data absent")
 
 
@@ -208,6 +209,39 @@ BAD += [
     ("waypoint text", _canyon(more="[trajectory]\nwaypoints=[['a','b'],[1,2]]\n"), "lat must be a number"),
     ("waypoint off the Earth", _canyon(more="[trajectory]\nwaypoints=[[95,500],[96,501]]\n"), "lat = 95 is outside"),
 ]
+# Found by a helper acting as a user: runs that looked like results (open sky off the model, a
+# route through a wall, two receivers writing one file) and tracebacks.
+_NO_POINTS = ("[scenario]\nephemeris='@SFRBX@'\n[city]\nstreet_width_m=10\nheight_left_m=20\nheight_right_m=20\n"
+              "lat=50\nlon=10\n")
+_GPKG_POINT = "[[points]]\nname='S03'\nlat=35.65908861722603\nlon=139.69814051316988\n"
+BAD += [
+    ("point off the model", _canyon().replace("[[points]]\nname='A'\nlat=50", "[[points]]\nname='A'\nlat=50.05"),
+     "m outside the city model"),
+    ("lat and lon swapped", _canyon().replace("[[points]]\nname='A'\nlat=50\nlon=10", "[[points]]\nname='A'\nlat=10\nlon=50"),
+     "(swapped?)"),
+    ("route through a wall", _NO_POINTS + "[trajectory]\nwaypoints=[[50,10],[50,10.0005]]\n", "inside building"),
+    ("one file for two points", _canyon(more="[[points]]\nname='A '\nlat=50\nlon=10\n").replace("name='A'", "name='A_'"),
+     "same output files"),
+    ("a point named as the route", _canyon(name="'drive'", more="[trajectory]\nwaypoints=[[50,10],[50.0001,10]]\n"),
+     "same output files"),
+    ("points not tables", "points=[1, 2]\n" + _NO_POINTS, "must be [[points]] tables"),
+    ("receiver not a table", "receiver=5\n" + _canyon(), "receiver must be a table"),
+    ("trajectory not a table", "trajectory=3\n" + _NO_POINTS, "trajectory must be a table"),
+    ("seed negative", _canyon(sc="seed=-1\n"), "seed = -1 is outside"),
+    ("week negative", _canyon(sc="start={week=-1, tow=0.0}\n"), "week = -1 is outside"),
+    ("missing lon", _NO_POINTS + "[[points]]\nlat=50\n", "missing key [points #1] lon"),
+    ("name a number", _canyon(name="7"), "name must be a string"),
+    ("geopackage and canyon", "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage='@GPKG@'\nstreet_width_m=10\n"
+     + _GPKG_POINT, "not both"),
+    ("geopackage a number", "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage=5\n" + _GPKG_POINT,
+     "geopackage must be a path"),
+    ("negative unknown height", "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage='@GPKG@'\nunknown_height_m=-50\n"
+     + _GPKG_POINT, "unknown_height_m must be"),
+    ("canyon with a model's key", _canyon().replace("[city]\n", "[city]\nunknown_height_m=10\n"), "belongs to a geopackage"),
+    ("horizon above zenith", _canyon(more="[signal]\ncn0_zenith_dbhz=10\n"), "must not exceed cn0_zenith_dbhz"),
+    ("threshold above zenith", _canyon(more="[signal]\ntracking_threshold_dbhz=60\n"), "no signal would be tracked"),
+    ("C/N0 beyond a byte", _canyon(more="[signal]\ncn0_zenith_dbhz=1e9\n"), "must be <= 100 dB-Hz"),
+]
 
 
 @needs_shared
@@ -219,6 +253,23 @@ def test_bad_scenarios_give_one_error_line(tmp_path, case):
     assert proc.returncode == 2, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert err.startswith("skyvis-sim: error: ") and expected in err, err
+
+
+@needs_shared
+def test_what_a_run_leaves_out_is_said(tmp_path):
+    """Systems the ephemerides lack (Galileo from GPS + BeiDou files) and a route shorter than
+    the scenario: a warning and a note on stderr, exit 0."""
+    text = _canyon(more="[trajectory]\nname='walk'\nwaypoints=[[50,10],[50.0001,10]]\n").replace(
+        "ephemeris='@SFRBX@'\n", f"ephemeris=['{HK_NAV[0]}', '{HK_NAV[1]}']\nstart={{week=2051, tow=43200.0}}\n"
+        "duration_s=10\nsystems='GEC'\n").replace("lat=50\nlon=10\n[[points]]", "lat=22.3\nlon=114.18\n[[points]]")
+    text = text.replace("[[points]]\nname='A'\nlat=50\nlon=10", "[[points]]\nname='A'\nlat=22.3\nlon=114.18")
+    text = text.replace("waypoints=[[50,10],[50.0001,10]]", "waypoints=[[22.3,114.18],[22.3001,114.18]]")
+    proc = sim_cli(write_scenario(tmp_path, text), "-o", tmp_path / "out", "--no-plots")
+    err = proc.stderr.decode()
+    assert proc.returncode == 0, err
+    assert "skyvis-sim: warning: no Galileo satellite has a valid ephemeris at the start" in err
+    # 11 m at 5 m/s: the last waypoint at 2 s of 10
+    assert "skyvis-sim: note: walk reaches its last waypoint at 2 s and stands there for the remaining 8 s" in err
 
 
 @needs_shared
@@ -266,11 +317,23 @@ def test_drive_moves_along_the_waypoints(tmp_path):
     if not BUILDINGS.exists():
         pytest.skip("../shared/data/buildings absent")
     text = (SCENARIOS / "shibuya_drive.toml").read_text().replace("../../shared", str(SHARED.parent)).replace(
-        "duration_s = 120", "duration_s = 30")
+        "duration_s = 78", "duration_s = 30")
     assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
     truth = list(simulator.iter_truth(tmp_path / "shibuya_drive_drive.truth.jsonl"))
-    step = [math.dist(a["enu"][:2], b["enu"][:2]) for a, b in zip(truth, truth[1:])]
-    assert len(truth) == 30 and np.allclose(step, 5.0, atol=0.01)  # 5 m/s at 1 Hz
+    assert len(truth) == 30
+    # Epoch k lies 5·k m along the waypoints' polyline (5 m/s at 1 Hz), the polyline built here
+    # from the scenario's lat/lon with pymap3d's local ENU about the first waypoint.
+    import pymap3d
+    import tomllib
+
+    wps = tomllib.loads(text)["trajectory"]["waypoints"]
+    lat0, lon0 = wps[0]
+    xy = np.array([pymap3d.geodetic2enu(lat, lon, 0.0, lat0, lon0, 0.0)[:2] for lat, lon in wps])
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    for k, t in enumerate(truth):
+        want = [np.interp(5.0 * k, cum, xy[:, i]) for i in range(2)]
+        got = pymap3d.geodetic2enu(t["lat"], t["lon"], 0.0, lat0, lon0, 0.0)[:2]
+        assert math.dist(want, got) < 0.05, k
     assert len({tuple(t["skymask"][:5]) for t in truth}) > 1  # the skyline changes along the street
 
 
@@ -360,40 +423,42 @@ def test_doppler_is_the_rate_of_the_carrier_phase(tmp_path, moving):
 
 @needs_shared
 def test_doppler_of_a_moving_receiver_carries_the_nlos_path_rate(tmp_path):
-    """Driving through Shibuya, noise off: while a satellite stays NLOS off the same wall, its
-    carrier phase (which includes the extra path) changes by the mean Doppler. Along a street
-    the wall distance hardly changes, so the extra path's rate is small here: without it in the
-    Doppler the 90th percentile is 1.9 mm/s, with it 0.6 mm/s. Decoded by pyubx2."""
+    """Noise off, a receiver crossing a canyon obliquely (7 m to 7 m either side of the axis over
+    200 m, so the distance to each wall changes by 0.35 m/s): while a satellite stays NLOS off
+    the same wall, its carrier phase (which includes the extra path) changes by the mean Doppler,
+    which must then carry the extra path's rate. Decoded by pyubx2."""
     import io
 
     from pyubx2 import UBXReader
 
-    if not BUILDINGS.exists():
-        pytest.skip("../shared/data/buildings absent")
-    text = (SCENARIOS / "shibuya_drive.toml").read_text().replace("../../shared", str(SHARED.parent)).replace(
-        "duration_s = 120", "duration_s = 60") + "\n[signal]\nnoise = false\n"
+    text = ("[scenario]\nephemeris='@SFRBX@'\nduration_s=40\nsystems='GEC'\n[city]\nstreet_width_m=20\n"
+            "height_left_m=30\nheight_right_m=30\nlat=50\nlon=10\n[trajectory]\nname='drive'\n"
+            "waypoints=[[49.9991, 9.99990], [50.0009, 10.00010]]\nspeed_m_s=5.0\n[signal]\nnoise=false\n")
     assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
-    truth = list(simulator.iter_truth(tmp_path / "shibuya_drive_drive.truth.jsonl"))
+    truth = list(simulator.iter_truth(tmp_path / "s_drive.truth.jsonl"))
     state = [{(s["gnss"], s["sv"]): (s["state"], s["reflector_distance_m"]) for s in t["sats"]} for t in truth]
-    lam = {0: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
+    lam = {0: 299792458.0 / 1575.42e6, 2: 299792458.0 / 1575.42e6, 3: 299792458.0 / 1561.098e6}
     series: dict = {}
     k = -1
-    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "shibuya_drive_drive.ubx").read_bytes())):
+    for _raw, msg in UBXReader(io.BytesIO((tmp_path / "s_drive.ubx").read_bytes())):
         if msg.identity != "RXM-RAWX":
             continue
         k += 1
         for i in range(1, msg.numMeas + 1):
             g = lambda f: getattr(msg, f"{f}_{i:02d}")  # noqa: E731
-            series.setdefault((g("gnssId"), g("svId")), []).append((k, g("cpMes"), g("doMes")))
-    nlos = []
+            if g("sigId") == 0:  # the L1 / E1 / B1I signal of each satellite
+                series.setdefault((g("gnssId"), g("svId")), []).append((k, g("cpMes"), g("doMes")))
+    nlos, rates = [], []
     for key, v in series.items():
         for a, b in zip(v[:-1], v[1:]):
             s0, s1 = state[a[0]][key], state[b[0]][key]
             same_wall = s0[0] == s1[0] == "NLOS" and abs(s0[1] - s1[1]) < 0.5
             if b[0] == a[0] + 1 and same_wall:
                 nlos.append(abs(lam[key[0]] * ((b[1] - a[1]) + 0.5 * (a[2] + b[2]))))
+                rates.append(abs(s1[1] - s0[1]))
     print(f"{len(nlos)} NLOS steps off the same wall: median |Δφ/Δt + D̄|·λ {np.median(nlos):.4f} m/s, "
-          f"90 % {np.percentile(nlos, 90):.4f} m/s")
+          f"90 % {np.percentile(nlos, 90):.4f} m/s; wall distance changing by {np.median(rates):.2f} m/s")
+    assert np.median(rates) > 0.2  # the extra path does change: the Doppler must carry its rate
     assert len(nlos) > 20
     assert np.percentile(nlos, 90) < 0.001
 

@@ -7,7 +7,7 @@
 /// satellite table's meas_index) — and its label and score go to every signal of that satellite:
 /// all of them travel the same path. Scores are signed so that > 0 means NLOS: threshold − C/N0
 /// [dB] for the rule, the SVM decision value for the SVM. Non-tracked satellites with a valid
-/// ephemeris at or above the elevation mask are NLOS (paper 000 Table 1), score NaN.
+/// ephemeris at or above kUntrackedNlosMinElevationDeg are NLOS (paper 000 Table 1), score NaN.
 #pragma once
 
 #include <cstdint>
@@ -62,8 +62,9 @@ class ClassifyStage {
   bool has_svm_model() const { return model_.n_sv > 0; }
   const SvmModel& svm_model() const { return model_; }
 
-  /// Computes the features and writes label / nlos_score of every measurement (stage 3).
-  /// Call after the first fix; the features need its residuals and elevations.
+  /// Computes the features and writes label / nlos_score of every measurement (stage 3), after
+  /// the epoch's fix; without a position, the features that need one (residual, elevation)
+  /// take the model's training mean and the C/N0 rule labels by C/N0 alone.
   void classify(EpochResult& epoch);
   /// Copies the labels into the satellite table (after the final fix rebuilt it) and labels
   /// non-tracked satellites at or above kUntrackedNlosMinElevationDeg NLOS.

@@ -20,6 +20,14 @@ namespace skyvis::nav {
 enum class NavSystem : std::uint8_t { Gps = 0, Qzss, Galileo, BeiDou, Glonass };
 constexpr std::size_t kNumNavSystems = 5;
 
+/// Highest u-blox svId of each NavSystem (GPS 32, QZSS 10, Galileo 36, BeiDou 63, GLONASS 32 slots).
+constexpr std::uint8_t kSystemSvIds[kNumNavSystems] = {32, 10, 36, 63, 32};
+
+/// Counts a subframe's satellite number: true when it has a table row; otherwise it is counted
+/// malformed (a number the system lacks) or over_capacity (beyond the compiled table).
+struct NavSystemCounters;
+bool count_sv_number(std::uint8_t sv_id, std::size_t capacity, std::uint8_t system_max, NavSystemCounters& cnt);
+
 /// NavSystem of a u-blox gnssId, or false for systems without navigation decoding (SBAS, NavIC).
 bool nav_system_of(std::uint8_t gnss_id, NavSystem& out);
 
@@ -28,7 +36,10 @@ struct NavSystemCounters {
   std::uint32_t subframes = 0;     ///< SFRBX subframes / page pairs / strings received
   std::uint32_t unsupported = 0;   ///< signals or message types not decoded (CNAV, F/NAV, alert pages)
   std::uint32_t parity_failures = 0;  ///< rejected by GPS parity, BDS BCH, Galileo CRC, GLONASS Hamming
-  std::uint32_t malformed = 0;     ///< wrong length, preamble, even/odd or string number, svId out of range
+  std::uint32_t malformed = 0;     ///< wrong length, preamble, even/odd or string number, svId the system lacks
+  /// A satellite number the system has (kSystemSvIds) beyond this build's table
+  /// (SKYVIS_MAX_*_SATS): data dropped by capacity, not damaged.
+  std::uint32_t over_capacity = 0;
   std::uint32_t ephemerides_decoded = 0;  ///< complete, self-consistent sets assembled (repeats included)
   std::uint32_t ephemerides_stored = 0;   ///< of those, new issues of data (or newer toe) stored
 };

@@ -16,7 +16,7 @@ const char* method_name(Method m);
 struct SkymaskOutput {
   bool valid = false;            ///< estimated this epoch
   Method method = Method::Off;
-  Status status = Status::Ok;    ///< why not valid (Ok when off or without labelled satellites)
+  Status status = Status::Ok;    ///< why not valid (Ok when off or without a labelled satellite with an az/el)
   /// Boundary elevation, element i at azimuth i+1° [deg]; NaN when not valid.
   float mask_deg[kSkymaskBins] = {};
   /// Σ (90° − b) / (90°·360°) in [0, 1] (DESIGN.md: paper 000 eq. 8 corrected): the mean share

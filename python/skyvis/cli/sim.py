@@ -69,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise SkyvisError(f"cannot create {out}: {exc.strerror or exc}") from None
     t0 = time.monotonic()
-    results = simulator.run(sc, out, progress=_Bar(not args.no_progress))
+    results = simulator.run(sc, out, progress=_Bar(not args.no_progress),
+                            warn=lambda text: sys.stderr.write(f"{PROG}: warning: {text}\n"))
     seconds = time.monotonic() - t0
     if not args.no_plots:
         from skyvis.sim.city_source import open_city
@@ -95,6 +96,10 @@ def run(args: argparse.Namespace) -> int:
         c = r["counts"]
         sys.stdout.write(f"{r['receiver']}: {r['epochs']} epochs → {r['ubx']} (LOS {c['LOS']}, NLOS {c['NLOS']}, "
                          f"not tracked {c['not-tracked']}, blocked {c['blocked']} satellite-epochs)\n")
+        end = r.get("route_end_s")
+        if end is not None and end < sc.duration_s - 1.0 / sc.rate_hz:
+            sys.stderr.write(f"{PROG}: note: {r['receiver']} reaches its last waypoint at {end:.0f} s and stands "
+                             f"there for the remaining {sc.duration_s - end:.0f} s of the scenario\n")
     if nav:
         sys.stdout.write(f"replay with: skyvis-stream <log> --nav {' '.join(nav)}\n")
     sys.stdout.write(f"simulated in {seconds:.1f} s\n")

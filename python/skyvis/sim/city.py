@@ -528,6 +528,10 @@ class City:
         np.maximum.at(mask, (k - 1) % SKYMASK_BINS, np.degrees(np.arctan2(z, r)))
         return mask
 
+    def check_outside(self, east_m: float, north_m: float, up_m: float) -> None:
+        """ValueError (naming the building) if the point is inside a solid; cheaper than a skymask."""
+        self._covered(float(east_m), float(north_m), float(up_m))
+
     def _covered(self, x0: float, y0: float, z0: float) -> bool:
         """True if an obstacle is straight overhead; ValueError if the point is inside a solid."""
         if len(self.prisms):

@@ -10,6 +10,11 @@ from skyvis.sim.scenario import Scenario, ScenarioError
 from skyvis.sim.signal_model import Walls
 
 
+#: How far outside the extent of a model's buildings a receiver may stand [m]: at its edge, one
+#: side of the sky is open because the model ends there.
+OUTSIDE_MODEL_M = 50.0
+
+
 class SimCity:
     """Heights: the city frame's "up" is the model's height (PLATEAU: orthometric); the
     simulator takes it as the ellipsoidal height of the receiver. That shifts every point of the
@@ -23,12 +28,26 @@ class SimCity:
                      where: str, check_inside: bool = True) -> np.ndarray:
         e, n = self.city.to_enu(lat_deg, lon_deg)
         e, n = float(e), float(n)
+        if len(self.city.prisms):  # far off the model nothing blocks: an open sky that looks like a result
+            x0, y0, x1, y1 = self.city.extent_enu()
+            off = max(x0 - e, e - x1, y0 - n, n - y1, 0.0)
+            if off > OUTSIDE_MODEL_M:
+                raise ScenarioError(f"{where} ({lat_deg:.6f}, {lon_deg:.6f}) is {off:.0f} m outside the city model "
+                                    f"(its buildings span {x1 - x0:.0f} m × {y1 - y0:.0f} m): check lat and lon "
+                                    "(swapped?)")
         if check_inside:
             try:
                 self.city.skymask_enu(e, n, height_above_ground_m)
             except ValueError as exc:
                 raise ScenarioError(f"{where} ({lat_deg:.6f}, {lon_deg:.6f}): {exc}") from None
         return np.array([e, n, self.city.ground_height_m(e, n) + height_above_ground_m])
+
+    def check_outside(self, enu, where: str) -> None:
+        """ScenarioError if the ENU point is inside a building."""
+        try:
+            self.city.check_outside(*enu)
+        except ValueError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
 
     def to_geodetic(self, east_m: float, north_m: float, up_m: float) -> tuple[float, float, float]:
         lat, lon = self.city.to_geodetic(east_m, north_m)

@@ -127,6 +127,8 @@ def _need(table: dict, key: str, where: str, kind: Any = None) -> Any:
 
 
 def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi: float = None) -> float:
+    if default is None and key not in table:
+        raise ScenarioError(f"missing key [{where}] {key}")
     v = table.get(key, default)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ScenarioError(f"[{where}] {key} must be a number, not {v!r}")
@@ -139,10 +141,20 @@ def _num(table: dict, key: str, where: str, default: float, lo: float = None, hi
     return v
 
 
-def _int(table: dict, key: str, where: str, default: int) -> int:
+def _int(table: dict, key: str, where: str, default: int, lo: int, hi: int) -> int:
     v = table.get(key, default)
     if isinstance(v, bool) or not isinstance(v, int):
         raise ScenarioError(f"[{where}] {key} must be an integer, not {v!r}")
+    if not lo <= v <= hi:
+        raise ScenarioError(f"[{where}] {key} = {v} is outside [{lo}, {hi}]")
+    return v
+
+
+def _table(doc: dict, key: str, where: str) -> dict:
+    """An optional sub-table ({} when absent)."""
+    v = doc.get(key, {})
+    if not isinstance(v, dict):
+        raise ScenarioError(f"{where} {key} must be a table ([{key}] with key = value lines), not {v!r}")
     return v
 
 
@@ -155,7 +167,9 @@ def _bool(table: dict, key: str, where: str, default: bool) -> bool:
 
 def _name(value: Any, where: str) -> str:
     """A name that becomes part of output file names: no path separators, not hidden or empty."""
-    if (not isinstance(value, str) or not value.strip() or value.startswith(".")
+    if not isinstance(value, str):
+        raise ScenarioError(f"{where} name must be a string, not {value!r}")
+    if (not value.strip() or value.startswith(".")
             or any(c in value for c in "/\\") or not value.isprintable()):
         raise ScenarioError(f"{where} name {value!r}: it names the output files, so no '/', '\\', "
                             "leading '.' or control characters")
@@ -220,7 +234,8 @@ def load(path: Union[str, Path]) -> Scenario:
     if isinstance(start, dict):
         _check_keys(start, {"week", "tow"}, "scenario.start")
         _need(start, "tow", "scenario.start", float)
-        start = (int(_need(start, "week", "scenario.start", int)), _num(start, "tow", "scenario.start", None, 0.0, 604800.0))
+        _need(start, "week", "scenario.start", int)
+        start = (_int(start, "week", "scenario.start", None, 0, 65535), _num(start, "tow", "scenario.start", None, 0.0, 604800.0))
     elif isinstance(start, _dt.datetime):  # an unquoted TOML date-time (naive: UTC)
         start = utc_to_gps(start, LEAP_S_FOR_TLE)
     elif isinstance(start, str) and start != "auto":
@@ -252,14 +267,29 @@ def load(path: Union[str, Path]) -> Scenario:
     if not isinstance(city, dict):
         raise ScenarioError("missing table [city] (a geopackage or a canyon)")
     _check_keys(city, _CITY, "city")
+    canyon_keys = sorted(set(city) & (_CITY - {"geopackage", "unknown_height_m"}))
     if "geopackage" in city:
+        if canyon_keys:
+            raise ScenarioError(f"[city] is a geopackage or a canyon, not both: {', '.join(canyon_keys)} "
+                                "belong to a canyon")
+        if not isinstance(city["geopackage"], str):
+            raise ScenarioError(f"[city] geopackage must be a path, not {city['geopackage']!r}")
+        height = city.get("unknown_height_m", "storeys")
+        if not (height in ("storeys", "median", "drop") or (
+                isinstance(height, (int, float)) and not isinstance(height, bool) and 0.0 < height <= 1000.0)):
+            raise ScenarioError('[city] unknown_height_m must be "storeys", "median", "drop" or a height in '
+                                f"(0, 1000] m, not {height!r}")
         gp = (base / city["geopackage"]).resolve()
         if not gp.is_file():
             raise ScenarioError(f"[city] geopackage: no such file: {gp}")
         city = dict(city, geopackage=gp)
     else:
+        if "unknown_height_m" in city:
+            raise ScenarioError("[city] unknown_height_m belongs to a geopackage; a canyon has its heights")
         for k in ("street_width_m", "height_left_m", "height_right_m", "lat", "lon"):
             _need(city, k, "city (canyon)")
+        _num(city, "street_azimuth_deg", "city", 0.0, -360.0, 360.0)
+        _num(city, "length_m", "city", 2000.0, 10.0, 100000.0)
         _num(city, "street_width_m", "city", None, 1.0, 1000.0)
         _num(city, "height_left_m", "city", None, 0.0, 1000.0)
         _num(city, "height_right_m", "city", None, 0.0, 1000.0)
@@ -267,7 +297,11 @@ def load(path: Union[str, Path]) -> Scenario:
         _num(city, "lon", "city", None, -180, 180)
 
     points = []
-    for i, p in enumerate(doc.get("points", [])):
+    raw_points = doc.get("points", [])
+    if not isinstance(raw_points, list) or not all(isinstance(p, dict) for p in raw_points):
+        raise ScenarioError("points must be [[points]] tables (name, lat, lon, height_above_ground_m), "
+                            f"not {raw_points!r}")
+    for i, p in enumerate(raw_points):
         where = f"points #{i + 1}"
         _check_keys(p, _POINT, where)
         points.append(Point(_name(p.get("name", f"P{i + 1}"), f"[{where}]"), _num(p, "lat", where, None, -90, 90),
@@ -278,6 +312,7 @@ def load(path: Union[str, Path]) -> Scenario:
         raise ScenarioError(f"[[points]] names must differ (they name the output files): {names}")
     trajectory = doc.get("trajectory")
     if trajectory is not None:
+        trajectory = _table(doc, "trajectory", "top level")
         _check_keys(trajectory, _TRAJ, "trajectory")
         wps = _need(trajectory, "waypoints", "trajectory", list)
         if len(wps) < 2 or not all(isinstance(w, list) and len(w) == 2 for w in wps):
@@ -291,20 +326,27 @@ def load(path: Union[str, Path]) -> Scenario:
         _num(trajectory, "speed_m_s", "trajectory", 5.0, 0.1, 60.0)
     if not points and trajectory is None:
         raise ScenarioError("no receiver: give [[points]] or a [trajectory]")
+    name = _name(sc.get("name", path.stem), "[scenario]")
+    # Every receiver's files are <scenario>_<receiver> with spaces as '_': names must differ there.
+    stems = [f"{name}_{r}".replace(" ", "_") for r in names + ([trajectory.get("name", "drive")] if trajectory else [])]
+    clash = sorted({s for s in stems if stems.count(s) > 1})
+    if clash:
+        raise ScenarioError(f"receiver names give the same output files {', '.join(clash)}.*: rename a point or "
+                            "the trajectory (spaces count as '_'; the trajectory's default name is \"drive\")")
 
-    receiver = doc.get("receiver", {})
+    receiver = _table(doc, "receiver", "top level")
     _check_keys(receiver, _RECEIVER, "receiver")
-    output = doc.get("output", {})
+    output = _table(doc, "output", "top level")
     _check_keys(output, _OUTPUT, "output")
     try:
-        signal = SignalParams.from_dict(doc.get("signal", {}))
+        signal = SignalParams.from_dict(_table(doc, "signal", "top level"))
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"[signal] {exc}") from None
     return Scenario(
-        path=path, name=_name(sc.get("name", path.stem), "[scenario]"), ephemeris=ephemeris, start=start,
+        path=path, name=name, ephemeris=ephemeris, start=start,
         duration_s=_num(sc, "duration_s", "scenario", 60.0, 1.0, 86400.0),
         rate_hz=_num(sc, "rate_hz", "scenario", 1.0, 0.1, 20.0), systems=systems.upper(),
-        seed=_int(sc, "seed", "scenario", 1), city=city, points=points, trajectory=trajectory,
+        seed=_int(sc, "seed", "scenario", 1, 0, 2**63 - 1), city=city, points=points, trajectory=trajectory,
         clock_bias_s=_num(receiver, "clock_bias_s", "receiver", 1e-4, -1e-3, 1e-3),
         clock_drift_s_s=_num(receiver, "clock_drift_s_s", "receiver", 2e-8, -1e-5, 1e-5),
         signal=signal, nav_pvt=_bool(output, "nav_pvt", "output", False), tle=tle,

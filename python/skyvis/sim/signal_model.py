@@ -64,8 +64,20 @@ class SignalParams:
                 raise ValueError(f"{key} must be a finite number, not {value!r}")
             elif value < 0 and key not in _SIGNED:
                 raise ValueError(f"{key} must be >= 0, not {value!r}")
-        return cls(**{k: (v if k == "noise" else float(v)) for k, v in d.items()})
+            elif key in _LEVELS and value > 100.0:  # UBX RXM-RAWX holds C/N0 as a byte: truth and log would part
+                raise ValueError(f"{key} must be <= 100 dB-Hz, not {value!r}")
+        params = cls(**{k: (v if k == "noise" else float(v)) for k, v in d.items()})
+        if params.cn0_horizon_dbhz > params.cn0_zenith_dbhz:
+            raise ValueError(f"cn0_horizon_dbhz ({params.cn0_horizon_dbhz:g}) must not exceed cn0_zenith_dbhz "
+                             f"({params.cn0_zenith_dbhz:g})")
+        if params.tracking_threshold_dbhz >= params.cn0_zenith_dbhz:
+            raise ValueError(f"tracking_threshold_dbhz ({params.tracking_threshold_dbhz:g}) must be below "
+                             f"cn0_zenith_dbhz ({params.cn0_zenith_dbhz:g}): no signal would be tracked")
+        return params
 
+
+#: C/N0 levels [dB-Hz].
+_LEVELS: frozenset = frozenset({"cn0_zenith_dbhz", "cn0_horizon_dbhz", "tracking_threshold_dbhz"})
 
 #: Parameters that may be negative (none yet: levels in dB-Hz, losses, noise and times are >= 0).
 _SIGNED: frozenset = frozenset()

@@ -110,6 +110,8 @@ class Track:
     name: str
     position: Callable[[float], np.ndarray]
     static: bool
+    #: Epoch offset [s] at which a trajectory reaches its last waypoint (where it then stands).
+    route_end_s: Optional[float] = None
 
 
 def tracks(scenario: Scenario, city) -> list[Track]:
@@ -130,7 +132,13 @@ def tracks(scenario: Scenario, city) -> list[Track]:
             s = min(t * speed, cum[-1])
             return np.array([np.interp(s, cum, wps[:, k]) for k in range(3)])
 
-        out.append(Track(str(tr.get("name", "drive")), position, False))
+        # The whole route, every metre, stays outside buildings (a receiver inside one has no sky).
+        for s in np.append(np.arange(0.0, cum[-1], 1.0), cum[-1]):
+            enu = position(s / speed)
+            lat, lon, _ = city.to_geodetic(*enu)
+            city.check_outside(enu, f"[trajectory] at {s:.0f} m along the route ({lat:.6f}, {lon:.6f})")
+
+        out.append(Track(str(tr.get("name", "drive")), position, False, float(cum[-1]) / speed))
     return out
 
 
@@ -266,7 +274,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             if progress is not None:
                 progress(k + 1, n_epochs)
     return {"receiver": track.name, "ubx": str(ubx_path), "truth": str(truth_path), "epochs": n_epochs,
-            "counts": counts, "frames": dict(writer.counts)}
+            "counts": counts, "frames": dict(writer.counts), "route_end_s": track.route_end_s}
 
 
 #: Half step [s] of the central difference that gives the delay rates.
@@ -377,8 +385,23 @@ def write_tle_navigation(scenario: Scenario, out_dir: Path) -> Path:
     return path
 
 
-def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int, int], None]] = None) -> list[dict]:
-    """Simulate every receiver of the scenario into out_dir."""
+#: UBX gnssId of each RINEX system letter.
+_GNSS_ID = {"G": 0, "E": 2, "C": 3, "J": 5, "R": 6}
+_SYSTEM_NAME = {"G": "GPS", "E": "Galileo", "C": "BeiDou", "J": "QZSS", "R": "GLONASS"}
+
+
+def systems_without_ephemeris(scenario: Scenario, source: EphemerisSource, t0: float, rx_ecef) -> list[str]:
+    """The scenario's systems of which no satellite has a valid ephemeris at the start."""
+    source.advance(t0)
+    pred = source.engine.predict_satellites(int(t0 // WEEK_S), t0 % WEEK_S, rx_ecef, scenario.systems)
+    have = {int(g) for g in pred["gnss_id"]}
+    return [_SYSTEM_NAME[c] for c in scenario.systems if _GNSS_ID[c] not in have]
+
+
+def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int, int], None]] = None,
+        warn: Optional[Callable[[str], None]] = None) -> list[dict]:
+    """Simulate every receiver of the scenario into out_dir. `warn(text)` hears what the run
+    leaves out (default: warnings.warn)."""
     from skyvis.sim.city_source import open_city
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -387,8 +410,20 @@ def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int
         write_tle_navigation(scenario, out_dir)
     source = EphemerisSource.open(ephemeris_files(scenario, out_dir))
     t0 = start_time(scenario, source)
+    all_tracks = tracks(scenario, city)
+    rx = geodetic_to_ecef(*city.to_geodetic(*all_tracks[0].position(0.0)))
+    missing = systems_without_ephemeris(scenario, source, t0, rx)
+    if missing and len(missing) < len(scenario.systems):  # none at all is an error, raised below
+        text = (f"no {', '.join(missing)} satellite has a valid ephemeris at the start: the logs hold "
+                f"{', '.join(_SYSTEM_NAME[c] for c in scenario.systems if _SYSTEM_NAME[c] not in missing)} only")
+        if warn is None:
+            import warnings
+
+            warnings.warn(text, stacklevel=2)
+        else:
+            warn(text)
     results = []
-    for track in tracks(scenario, city):
+    for track in all_tracks:
         cb = (lambda i, n, name=track.name: progress(name, i, n)) if progress else None
         results.append(simulate_track(scenario, city, track, t0, out_dir, cb))
     return results
