@@ -238,6 +238,8 @@ BAD += [
     ("negative unknown height", "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage='@GPKG@'\nunknown_height_m=-50\n"
      + _GPKG_POINT, "unknown_height_m must be"),
     ("canyon with a model's key", _canyon().replace("[city]\n", "[city]\nunknown_height_m=10\n"), "belongs to a geopackage"),
+    ("bridges missing", "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage='@GPKG@'\nbridges='nope.gpkg'\n"
+     + _GPKG_POINT, "bridges: no such file"),
     ("horizon above zenith", _canyon(more="[signal]\ncn0_zenith_dbhz=10\n"), "must not exceed cn0_zenith_dbhz"),
     ("threshold above zenith", _canyon(more="[signal]\ntracking_threshold_dbhz=60\n"), "no signal would be tracked"),
     ("C/N0 beyond a byte", _canyon(more="[signal]\ncn0_zenith_dbhz=1e9\n"), "must be <= 100 dB-Hz"),
@@ -253,6 +255,23 @@ def test_bad_scenarios_give_one_error_line(tmp_path, case):
     assert proc.returncode == 2, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert err.startswith("skyvis-sim: error: ") and expected in err, err
+
+
+@needs_shared
+def test_a_scenario_can_take_the_bridges(tmp_path):
+    """[city] bridges: the model's 3D bridge surfaces join the city (README: "bridges as 3D
+    surfaces"); without the key there are none."""
+    from skyvis.sim import scenario as scenario_mod
+    from skyvis.sim.city_source import open_city
+
+    bridges = BUILDINGS.with_name("phase2_geometry_bridges.gpkg")
+    if not bridges.exists():
+        pytest.skip("bridge model absent")
+    base = "[scenario]\nephemeris='@SFRBX@'\n[city]\ngeopackage='@GPKG@'\n"
+    with_b = write_scenario(tmp_path, base + f"bridges='{bridges}'\n" + _GPKG_POINT, "b.toml")
+    without = write_scenario(tmp_path, base + _GPKG_POINT, "n.toml")
+    assert len(open_city(scenario_mod.load(with_b)).city.surfaces) > 0
+    assert len(open_city(scenario_mod.load(without)).city.surfaces) == 0
 
 
 @needs_shared

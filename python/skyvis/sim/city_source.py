@@ -81,7 +81,8 @@ def open_city(scenario: Scenario) -> SimCity:
     try:
         if "geopackage" in c:
             policy = c.get("unknown_height_m", "storeys")
-            return SimCity(City.from_geopackage(c["geopackage"], unknown_height_policy=policy))
+            return SimCity(City.from_geopackage(c["geopackage"], unknown_height_policy=policy,
+                                                bridges_path=c.get("bridges")))
         return SimCity(City.canyon(float(c["street_width_m"]), float(c["height_left_m"]),
                                    float(c["height_right_m"]), float(c.get("street_azimuth_deg", 0.0)),
                                    float(c.get("length_m", 2000.0)), reference=(float(c["lat"]), float(c["lon"]))))

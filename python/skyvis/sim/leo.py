@@ -111,6 +111,11 @@ def parse_tle(line1: str, line2: str, name: str = "", where: str = "TLE") -> Tle
                epoch_jd=sat.jdsatepoch, epoch_fr=sat.jdsatepochF)
 
 
+def _shown(text: str, limit: int = 70) -> str:
+    """A line for an error message: quoted, at most `limit` characters."""
+    return repr(text if len(text) <= limit else text[:limit] + "…")
+
+
 def load_tles(paths: Union[str, Path, Iterable[Union[str, Path]]]) -> list[Tle]:
     """Element sets from 2-line or 3-line (name + 2 lines; a '0 ' name prefix is dropped) files.
 
@@ -134,11 +139,12 @@ def load_tles(paths: Union[str, Path, Iterable[Union[str, Path]]]) -> list[Tle]:
                 name = text[2:] if text.startswith("0 ") else text
                 k += 1
                 if k == len(rows):
-                    raise ValueError(f"{path}:{lineno}: name line {text.strip()!r} "
+                    raise ValueError(f"{path}:{lineno}: name line {_shown(text.strip())} "
                                      "is not followed by TLE line 1")
                 lineno, text = rows[k]
             if not text.startswith("1 "):
-                raise ValueError(f"{path}:{lineno}: expected TLE line 1, got {text!r}")
+                raise ValueError(f"{path}:{lineno}: expected TLE line 1, got {_shown(text)}"
+                                 + ("" if text.isprintable() else " (not a text file of element sets?)"))
             if k + 1 == len(rows) or not rows[k + 1][1].startswith("2 "):
                 raise ValueError(f"{path}:{lineno}: TLE line 1 is not followed by line 2")
             tle = parse_tle(text, rows[k + 1][1], name, where=f"{path}:{lineno}")

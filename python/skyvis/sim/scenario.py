@@ -22,6 +22,7 @@ file. Every error is a ScenarioError with one line that names the key.
 
     [city]                    # either a model ...
     geopackage = "buildings.gpkg"
+    bridges = "bridges.gpkg"  # optional: 3D bridge surfaces (in the skymask; no reflections)
     # ... or a canyon: street_width_m, height_left_m, height_right_m, street_azimuth_deg,
     #     length_m, lat, lon (the canyon centre)
 
@@ -100,7 +101,7 @@ LEAP_S_FOR_TLE = 18
 
 _TOP = {"scenario", "city", "points", "trajectory", "receiver", "signal", "output"}
 _SCENARIO = {"name", "ephemeris", "start", "duration_s", "rate_hz", "systems", "seed", "tle", "tle_time"}
-_CITY = {"geopackage", "unknown_height_m", "street_width_m", "height_left_m", "height_right_m",
+_CITY = {"geopackage", "unknown_height_m", "bridges", "street_width_m", "height_left_m", "height_right_m",
          "street_azimuth_deg", "length_m", "lat", "lon"}
 _POINT = {"name", "lat", "lon", "height_above_ground_m"}
 _TRAJ = {"waypoints", "speed_m_s", "height_above_ground_m", "name"}
@@ -267,7 +268,7 @@ def load(path: Union[str, Path]) -> Scenario:
     if not isinstance(city, dict):
         raise ScenarioError("missing table [city] (a geopackage or a canyon)")
     _check_keys(city, _CITY, "city")
-    canyon_keys = sorted(set(city) & (_CITY - {"geopackage", "unknown_height_m"}))
+    canyon_keys = sorted(set(city) & (_CITY - {"geopackage", "unknown_height_m", "bridges"}))
     if "geopackage" in city:
         if canyon_keys:
             raise ScenarioError(f"[city] is a geopackage or a canyon, not both: {', '.join(canyon_keys)} "
@@ -283,9 +284,17 @@ def load(path: Union[str, Path]) -> Scenario:
         if not gp.is_file():
             raise ScenarioError(f"[city] geopackage: no such file: {gp}")
         city = dict(city, geopackage=gp)
+        if "bridges" in city:  # a second GeoPackage of 3D bridge surfaces (PLATEAU brid)
+            if not isinstance(city["bridges"], str):
+                raise ScenarioError(f"[city] bridges must be a path, not {city['bridges']!r}")
+            br = (base / city["bridges"]).resolve()
+            if not br.is_file():
+                raise ScenarioError(f"[city] bridges: no such file: {br}")
+            city["bridges"] = br
     else:
-        if "unknown_height_m" in city:
-            raise ScenarioError("[city] unknown_height_m belongs to a geopackage; a canyon has its heights")
+        for k in ("unknown_height_m", "bridges"):
+            if k in city:
+                raise ScenarioError(f"[city] {k} belongs to a geopackage; a canyon has none")
         for k in ("street_width_m", "height_left_m", "height_right_m", "lat", "lon"):
             _need(city, k, "city (canyon)")
         _num(city, "street_azimuth_deg", "city", 0.0, -360.0, 360.0)

@@ -98,8 +98,11 @@ def start_time(scenario: Scenario, source: EphemerisSource) -> float:
         t0 = week * WEEK_S + tow
     t1 = t0 + scenario.duration_s
     if math.isfinite(first) and (t0 < first or t1 > last + 1800.0):
-        raise ScenarioError(f"scenario time {t0:.0f}–{t1:.0f} s is outside the ephemeris source's "
-                            f"{first:.0f}–{last:.0f} s (GPS seconds)")
+        def wt(t: float) -> str:
+            return f"week {int(t // WEEK_S)} tow {t % WEEK_S:.0f}"
+
+        raise ScenarioError(f"scenario time ({wt(t0)} to {wt(t1)} s) is outside the ephemeris source's "
+                            f"({wt(first)} to {wt(last + 1800.0)} s, GPS time)")
     return t0
 
 
