@@ -219,6 +219,7 @@ py::dict epoch_dict(const EpochResult& e) {
   info["epoch_points"] = sk.epoch_points;
   info["side_points"] = sk.side_points;
   info["uncertain_labels"] = sk.uncertain_labels;
+  info["dropped_points"] = sk.dropped_points;
   info["sky_default"] = sk.sky_default;
   info["window_reset"] = sk.window_reset;
   d["skymask_info"] = info;

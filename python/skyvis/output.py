@@ -139,6 +139,7 @@ def epoch_record(epoch: EpochResult) -> dict:
         "skymask_los_points": int(epoch.skymask_info["los_points"]),
         "skymask_side_points": int(epoch.skymask_info["side_points"]),
         "skymask_uncertain": int(epoch.skymask_info["uncertain_labels"]),
+        "skymask_dropped": int(epoch.skymask_info["dropped_points"]),
         "skymask_sky_default": bool(epoch.skymask_info["sky_default"]),
         "skymask_window_reset": bool(epoch.skymask_info["window_reset"]),
         "sats": satellite_records(epoch),

@@ -36,7 +36,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   out.valid = false;
   out.method = config_.method;
   out.status = Status::Ok;
-  out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = 0;
+  out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = out.dropped_points = 0;
   out.sky_default = out.window_reset = false;
   // Until an estimate fills them: NaN, never the previous epoch's sky.
   out.sky_visibility = std::numeric_limits<float>::quiet_NaN();
@@ -44,7 +44,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   for (SatelliteRow& s : epoch.sats) s.in_skymask = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
-  const std::uint32_t moved0 = acc_.motion_resets(), back0 = acc_.time_resets();
+  const std::uint32_t moved0 = acc_.motion_resets(), back0 = acc_.time_resets(), dropped0 = acc_.dropped_full();
   const bool clock = epoch.clock_reset && acc_.size() > 0;
   if (clock) acc_.clear();
   if (epoch.solution.fix) {  // horizontal motion: the local vertical is the geocentric radius
@@ -86,6 +86,7 @@ void SkymaskStage::process(EpochResult& epoch) {
     // New points stored (those that only refresh a stored point or bound nothing do not count).
     out.side_points = static_cast<std::uint16_t>(acc_.stored() - stored);
   }
+  out.dropped_points = static_cast<std::uint16_t>(acc_.dropped_full() - dropped0);
   out.points = static_cast<std::uint16_t>(acc_.size());
   for (std::size_t i = 0; i < acc_.size(); ++i) out.los_points = static_cast<std::uint16_t>(out.los_points + acc_.points()[i].los);
   if (acc_.size() == 0) return;  // no labelled satellite in the window: no estimate

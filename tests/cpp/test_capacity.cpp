@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "skyvis/engine.hpp"
+#include "skyvis/skymask/skymask_stage.hpp"
 #include "skyvis/ubx/decode.hpp"
 #include "test_support.hpp"
 
@@ -66,6 +67,45 @@ TEST_CASE("navigation_data_beyond_the_satellite_tables_is_over_capacity_not_malf
   const auto& glo = engine->ephemerides().stats()[skyvis::nav::NavSystem::Glonass];
   CHECK(glo.over_capacity == expected);
   CHECK(glo.malformed == 0);
+}
+
+TEST_CASE("skymask_points_pushed_out_are_said_in_the_epoch") {
+  // Found in review: the per-epoch skymask output did not say when the full store dropped
+  // points, only the engine's total did.
+  struct Drops final : skyvis::EpochSink {
+    std::uint64_t sum = 0;
+    std::size_t epochs_with = 0;
+    void on_epoch(const skyvis::EpochResult& e) override {
+      sum += e.skymask.dropped_points;
+      epochs_with += e.skymask.dropped_points > 0;
+      if (e.skymask.dropped_points > 0) CHECK(e.skymask.points == skyvis::kMaxSkymaskPoints);
+    }
+  };
+  skyvis::test::Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  // A side input of 20 new directions an epoch (as LEO satellites), so the 16-point store fills.
+  struct Many final : skyvis::skymask::SkyPointSource {
+    int calls = 0;
+    void add_points(std::uint16_t, double, const double*, skyvis::skymask::Accumulator& into) override {
+      for (int k = 0; k < 20; ++k) {
+        const skyvis::skymask::SkyPoint p{static_cast<float>((calls * 7 + k * 18) % 360), 20.0f + k, k % 2 == 0};
+        (void)into.add_point(p);
+      }
+      ++calls;
+    }
+  };
+  skyvis::EngineConfig cfg;
+  cfg.skymask.accumulate.window_s = 900.0f;
+  cfg.skymask.accumulate.boundary_bin_deg = 0.0f;  // full: the oldest goes
+  auto engine = std::make_unique<skyvis::Engine>(cfg);
+  Many source;
+  engine->set_sky_point_source(&source);
+  Drops sink;
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  CHECK(engine->stats().dropped_skymask_points > 0);
+  CHECK(sink.sum == engine->stats().dropped_skymask_points);
+  CHECK(sink.epochs_with > 0);
 }
 
 TEST_CASE("message_type_table_overflow_is_counted") {

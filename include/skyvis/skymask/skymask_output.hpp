@@ -38,6 +38,10 @@ struct SkymaskOutput {
   /// This epoch's tracked satellites left out because their label lies within the label margin
   /// (SkymaskConfig::label_margin).
   std::uint16_t uncertain_labels = 0;
+  /// Stored points this epoch pushed out of the full store (kMaxSkymaskPoints; the oldest go
+  /// once every stored point is a bound): the estimate lacks them. Summed in
+  /// EngineStats::dropped_skymask_points.
+  std::uint16_t dropped_points = 0;
 };
 
 }  // namespace skyvis::skymask
