@@ -258,6 +258,27 @@ def test_bad_scenarios_give_one_error_line(tmp_path, case):
 
 
 @needs_shared
+def test_a_failed_run_leaves_no_half_written_files(tmp_path):
+    """RINEX files of 2019 for a start in 2018: the first epoch has no satellite, the run fails,
+    and no empty log or truth file is left to look like a result."""
+    text = _canyon().replace("ephemeris='@SFRBX@'\n", f"ephemeris=['{HK_NAV[0]}']\nstart={{week=2000, tow=100.0}}\n"
+                             "systems='G'\n").replace("lat=50\nlon=10", "lat=22.3\nlon=114.1")
+    out = tmp_path / "out"
+    proc = sim_cli(write_scenario(tmp_path, text), "-o", out, "--no-plots")
+    assert proc.returncode == 2 and b"no satellite of G has a valid ephemeris" in proc.stderr
+    assert list(out.iterdir()) == []
+
+
+@needs_shared
+def test_a_scenario_after_the_element_sets_gets_a_hint(tmp_path):
+    proc = sim_cli("-o", tmp_path, "--ephemeris-tle", SHARED / "tle" / "celestrak_2024-07-16" / "gnss.txt",
+                   SCENARIOS / "deep_canyon.toml")
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1
+    assert "put the scenario first, or end the files with --" in err
+
+
+@needs_shared
 def test_a_scenario_can_take_the_bridges(tmp_path):
     """[city] bridges: the model's 3D bridge surfaces join the city (README: "bridges as 3D
     surfaces"); without the key there are none."""

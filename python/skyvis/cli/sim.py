@@ -22,6 +22,8 @@ PROG = "skyvis-sim"
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:
+        if "scenario" in message and "--ephemeris-tle" in sys.argv[1:]:
+            message += " (--ephemeris-tle takes every file after it: put the scenario first, or end the files with --)"
         sys.stderr.write(f"{PROG}: error: {message} (see --help)\n")
         sys.exit(2)
 

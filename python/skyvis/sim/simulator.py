@@ -151,6 +151,12 @@ def _walls_near(walls: Walls, xy: np.ndarray, radius: float) -> Walls:
     return Walls(walls.p0[keep], walls.p1[keep], walls.z_base[keep], walls.z_top[keep])
 
 
+def output_paths(scenario: Scenario, receiver: str, out_dir: Path) -> tuple[Path, Path]:
+    """The receiver's log and truth file: <scenario>_<receiver> with spaces as '_'."""
+    stem = f"{scenario.name}_{receiver}".replace(" ", "_")
+    return out_dir / f"{stem}.ubx", out_dir / f"{stem}.truth.jsonl"
+
+
 def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: Path,
                    progress: Optional[Callable[[int, int], None]] = None) -> dict:
     """Writes <name>.ubx and <name>.truth.jsonl for one receiver; returns a summary."""
@@ -162,8 +168,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
     dt = 1.0 / scenario.rate_hz
     n_epochs = int(round(scenario.duration_s * scenario.rate_hz))
     walls_all = city.walls()
-    stem = f"{scenario.name}_{track.name}".replace(" ", "_")
-    ubx_path, truth_path = out_dir / f"{stem}.ubx", out_dir / f"{stem}.truth.jsonl"
+    ubx_path, truth_path = output_paths(scenario, track.name, out_dir)
     ambiguity: dict = {}
     lock_start: dict = {}
     multipath = MultipathProcess(params.multipath_tau_s if track.static else 0.0, dt, rng)
@@ -428,7 +433,12 @@ def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int
     results = []
     for track in all_tracks:
         cb = (lambda i, n, name=track.name: progress(name, i, n)) if progress else None
-        results.append(simulate_track(scenario, city, track, t0, out_dir, cb))
+        try:
+            results.append(simulate_track(scenario, city, track, t0, out_dir, cb))
+        except BaseException:  # no half-written log or truth that looks like a result
+            for p in output_paths(scenario, track.name, out_dir):
+                p.unlink(missing_ok=True)
+            raise
     return results
 
 
