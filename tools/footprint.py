@@ -232,6 +232,8 @@ def main() -> int:
     ap.add_argument("--check", action="store_true", help="exit 1 when over budget or a forbidden symbol is linked")
     ap.add_argument("--update-readme", action="store_true", help="rewrite the README footprint section")
     ap.add_argument("--json", help="write the numbers to FILE")
+    ap.add_argument("--build-dir", default=str(ROOT / "build"),
+                    help="where the fw-<config> build trees go (default: build/ of the source tree)")
     args = ap.parse_args()
     if shutil.which("arm-none-eabi-g++") is None:
         print("footprint: arm-none-eabi-g++ not found (apt-get install gcc-arm-none-eabi "
@@ -241,7 +243,7 @@ def main() -> int:
     configs = args.config or (["default", "small"] if args.update_readme else ["default"])
     failures, sections, reports = [], [], []
     for config in configs:
-        r = report(config, ROOT / "build" / f"fw-{config}")
+        r = report(config, Path(args.build_dir) / f"fw-{config}")
         reports.append(r)
         print(f"== {config}")
         print(f"flash {r['flash']} B ({kib(r['flash'])}): text {r['text']}, rodata {r['rodata']}, data {r['data']}")
