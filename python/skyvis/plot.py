@@ -319,15 +319,15 @@ def skyplot(records: Iterable[dict], path: Union[str, Path], title: Optional[str
         Line2D([], [], ls="", marker="D", color="k", markersize=4, label="tracked, not used"),
         Line2D([], [], ls="", marker="o", mfc="none", mec=_NOT_TRACKED_COLOR, label="not tracked"),
     ]
-    if any(nlos_last.values()):
-        handles.append(Line2D([], [], ls="", marker="x", color="k", label="labelled NLOS"))
+    # Always listed, so the legend (and the plot above it) keeps its layout whatever the labels.
+    handles.append(Line2D([], [], ls="", marker="x", color="k", label="labelled NLOS"))
     if skymask is not None:
         handles.append(Line2D([], [], color="0.35", lw=6, alpha=0.35,
-                              label=f"true skymask ({_visibility(skymask):.0%} sky)"))
+                              label=f"true skymask{', last epoch' if estimated is not None else ''} ({_visibility(skymask):.0%} sky)"))
     if estimated is not None:
         handles.append(Line2D([], [], color="tab:red", lw=1.4,
                               label=f"estimated skymask, last epoch ({_visibility(estimated):.0%} sky)"))
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=5, fontsize=8,
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=4, fontsize=8,
               frameon=False)
     ax.set_title(title or _default_title("sky plot", records), pad=24)
     return _save(fig, path)

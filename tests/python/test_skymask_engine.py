@@ -272,11 +272,23 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
     assert band["skymask"] != json.loads(run_cli(BUNDLED_LOG, "--skymask", "svm", "-q").stdout.splitlines()[-1])["skymask"]
 
 
+def _truth_of_the_bundled_log(path, mask_deg=20.0, shift_m=0.0):
+    """A truth file at the bundled log's epochs and fixes (moved `shift_m` east-ish), its skymask
+    `mask_deg` all round."""
+    from skyvis.replay import replay
+
+    with open(path, "w", encoding="utf-8") as f:
+        for e in replay(BUNDLED_LOG):
+            xyz = np.array(e.solution["ecef_m"], float) + np.array([0.0, shift_m, 0.0])
+            f.write(json.dumps({"week": e.week, "tow": e.tow, "ecef": xyz.tolist(), "skymask": [mask_deg] * 360}) + "\n")
+    return path
+
+
 def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
-    truth = tmp_path / "t.truth.jsonl"
-    truth.write_text(json.dumps({"skymask": [20.0] * 360}) + "\n\n")  # the skyplot needs only the mask
+    truth = _truth_of_the_bundled_log(tmp_path / "t.truth.jsonl")
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plots", "--truth", truth, "-q", "-o", tmp_path / "out.jsonl")
     assert r.returncode == 0, r.stderr
+    assert "warning" not in r.stderr
     r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "plain", "-q", "-o", tmp_path / "plain.jsonl")
     assert r.returncode == 0, r.stderr
     from matplotlib.image import imread
@@ -292,6 +304,19 @@ def test_cli_plot_draws_estimated_and_true_skymask(tmp_path):
     assert with_truth[changed].mean() < plain[changed].mean() - 0.1
     grey = np.ptp(with_truth[changed], axis=-1) < 0.1
     assert grey.mean() > 0.5
+
+
+def test_cli_plot_leaves_out_the_truth_of_another_point(tmp_path):
+    """Found in review: --truth for the skyplot was taken unchecked (another place's mask drawn as
+    the true one). The truth of a point 400 m away, and of another time: a warning, no band."""
+    far = _truth_of_the_bundled_log(tmp_path / "far.truth.jsonl", shift_m=400.0)
+    r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "p1", "--truth", far, "-q", "-o", tmp_path / "o1.jsonl")
+    assert r.returncode == 0, r.stderr
+    assert "positions lie a median 400 m from the truth's" in r.stderr and "drawn without a true skymask" in r.stderr
+    late = tmp_path / "late.truth.jsonl"
+    late.write_text(json.dumps({"week": 2300, "tow": 1.0, "ecef": [6378137.0, 0.0, 0.0], "skymask": [20.0] * 360}) + "\n")
+    r = run_cli(BUNDLED_LOG, "--plot", tmp_path / "p2", "--truth", late, "-q", "-o", tmp_path / "o2.jsonl")
+    assert r.returncode == 0 and "has no epoch at GPS week" in r.stderr and "drawn without" in r.stderr, r.stderr
 
 
 def test_cli_summary_reports_the_sky_visibility():

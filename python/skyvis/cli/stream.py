@@ -121,9 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="estimator parameter, e.g. p=1e-6 (spline) or sigma_deg=10 (svm) (repeatable; names in "
                         "skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
-                   help="simulator truth of this log (.truth.jsonl): the skyplot draws its true skymask (first "
-                        "epoch) beside the estimate; --tle labels LEO satellites by each epoch's own truth (a "
-                        "truth of another time or place is an error)")
+                   help="simulator truth of this log (.truth.jsonl): the skyplot draws its true skymask at the "
+                        "epoch of the estimate it draws (the last), or warns and leaves it out when the file is the "
+                        "truth of another time or place; --tle labels LEO satellites by each epoch's own truth "
+                        "(there another time or place is an error)")
     p.add_argument("--tle", nargs="+", action="extend", metavar="FILE", default=[],
                    help="two-line element files: LEO satellites (SGP4) join the skymask as extra points; their "
                         "visibility comes from --truth (receivers do not measure LEO yet)")
@@ -463,8 +464,7 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
-    truth = _read_truth(args.truth, timed=bool(args.tle)) if args.truth else None
-    true_skymask = truth.first_mask if truth is not None else None  # the skyplot's: the first epoch's
+    truth = _read_truth(args.truth, timed=True) if args.truth else None
     if args.tle:
         engine.set_sky_point_source(_leo_source(args, truth))
     elif args.tle_time:
@@ -520,6 +520,12 @@ def run(args: argparse.Namespace) -> int:
                                  "position.png is drawn without it\n")
                 reference = None  # its error panels would be empty axes
 
+            true_skymask = None  # the truth at the epoch whose estimate the skyplot draws (the last)
+            if truth is not None and records:
+                try:
+                    true_skymask = _read_truth(args.truth, timed=True).mask_for(records)
+                except ValueError as exc:
+                    sys.stderr.write(f"{PROG}: warning: {exc}: skyplot.png is drawn without a true skymask\n")
             for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):
                 if not args.quiet:
                     sys.stderr.write(f"{PROG}: wrote {path}\n")

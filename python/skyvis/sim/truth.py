@@ -18,17 +18,23 @@ MATCH_S = 0.01
 #: The engine's position may be this far from the truth's before the file counts as another
 #: place's [m]: far beyond any urban fix error, far below a wrong city.
 MAX_OFFSET_M = 1000.0
+#: ... and the median horizontal offset of its first MEDIAN_EPOCHS positions this far [m]: the
+#: truth of another point of the same scenario (a few hundred metres away), which one epoch's
+#: bad canyon fix cannot trigger (simulated canyons: 2D errors ~15 m mean, ~35 m p95).
+MAX_MEDIAN_OFFSET_M = 150.0
+MEDIAN_EPOCHS = 10
 
 
 class SimTruth:
     """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
     for a file that is not one (with the line). ``timed=False`` needs only each record's
-    ``skymask`` (the skyplot's first mask), and then :meth:`mask_at` is not available."""
+    ``skymask``, and then :meth:`mask_at` is not available."""
 
     def __init__(self, path: Union[str, Path], timed: bool = True) -> None:
         self.path = str(path)
         self.timed = timed
         self.leo_time_s: Optional[float] = None
+        self._offsets: list = []  # horizontal offsets of the positions checked so far [m]
         times, ecef, index, masks = [], [], [], []
         seen: dict = {}
         with open(path, encoding="utf-8") as f:
@@ -63,10 +69,6 @@ class SimTruth:
         self._index = np.asarray(index)
         self._masks = np.asarray(masks)
 
-    @property
-    def first_mask(self) -> np.ndarray:
-        return self._masks[self._index[0]]
-
     def epoch(self, week: int, tow: float) -> int:
         """Row of the truth epoch at this time; ValueError when the file has none there."""
         if not self.timed:
@@ -84,8 +86,34 @@ class SimTruth:
         more than MAX_OFFSET_M from the truth's (the truth of another place)."""
         i = self.epoch(week, tow)
         if rx_ecef_m is not None:
-            offset = float(np.linalg.norm(np.asarray(rx_ecef_m, dtype=float) - self.ecef_m[i]))
-            if offset > MAX_OFFSET_M:
-                raise ValueError(f"{self.path} is the truth of a receiver {offset / 1000.0:.1f} km from this "
-                                 "log's position: not the truth of this log")
+            self.check_position(i, rx_ecef_m)
+        return self._masks[self._index[i]]
+
+    def check_position(self, i: int, rx_ecef_m) -> None:
+        """ValueError when the engine's position lies more than MAX_OFFSET_M from truth epoch i's,
+        or the first MEDIAN_EPOCHS positions checked lie a median MAX_MEDIAN_OFFSET_M off it
+        horizontally (the truth of another place, or another point of the scenario)."""
+        d = np.asarray(rx_ecef_m, dtype=float) - self.ecef_m[i]
+        offset = float(np.linalg.norm(d))
+        if offset > MAX_OFFSET_M:
+            raise ValueError(f"{self.path} is the truth of a receiver {offset / 1000.0:.1f} km from this "
+                             "log's position: not the truth of this log")
+        up = self.ecef_m[i] / np.linalg.norm(self.ecef_m[i])
+        self._offsets.append(float(np.linalg.norm(d - up * d.dot(up))))
+        if len(self._offsets) == MEDIAN_EPOCHS and np.median(self._offsets) > MAX_MEDIAN_OFFSET_M:
+            raise ValueError(f"{self.path}: this log's first {MEDIAN_EPOCHS} positions lie a median "
+                             f"{np.median(self._offsets):.0f} m from the truth's (horizontally): the truth of "
+                             "another point, not of this log")
+
+    def mask_for(self, records) -> np.ndarray:
+        """The true skymask of the last of these JSON-lines records (the epoch whose estimate the
+        skyplot draws), after checking the records' fixes against the truth's positions (as
+        mask_at); ValueError as mask_at."""
+        for r in records[:-1]:
+            if r.get("fix") and r.get("ecef") is not None:
+                self.check_position(self.epoch(r["week"], r["tow"]), r["ecef"])
+        last = records[-1]
+        i = self.epoch(last["week"], last["tow"])
+        if last.get("fix") and last.get("ecef") is not None:
+            self.check_position(i, last["ecef"])
         return self._masks[self._index[i]]
