@@ -14,7 +14,12 @@ namespace skyvis {
 namespace {
 
 constexpr double kSecondsPerWeek = 604800.0;
-constexpr double kMaxPseudorange_m = 1e8;  // GEO satellites are ~4e7 m away
+// Pseudoranges no satellite gives: the nearest (GLONASS at the zenith) is ~1.9e7 m away and a
+// receiver clock keeps within a millisecond (3e5 m); GEO satellites are ~4e7 m away.
+constexpr double kMinPseudorange_m = 1e7;
+constexpr double kMaxPseudorange_m = 1e8;
+
+bool plausible_pseudorange(double pr_m) { return pr_m > kMinPseudorange_m && pr_m < kMaxPseudorange_m; }
 
 // RAWX stdev fields are 4-bit exponents/multipliers (interface description, RXM-RAWX).
 float pr_std_from_field(std::uint8_t n) { return 0.01f * static_cast<float>(1u << n); }
@@ -36,8 +41,8 @@ Measurement measurement_from_rawx(const ubx::RawxMeas& r) {
   m.sig_id = r.sigId;
   m.freq_id = r.freqId;
   // Values no satellite can give (a damaged but checksum-valid frame) are invalid, not numbers
-  // that poison the solution: a pseudorange within 0–100 000 km, finite phase and Doppler.
-  m.pr_valid = (r.trkStat & 0x01) && r.prMes > 0.0 && r.prMes < kMaxPseudorange_m;
+  // that poison the solution: a pseudorange within 10 000–100 000 km, finite phase and Doppler.
+  m.pr_valid = (r.trkStat & 0x01) && plausible_pseudorange(r.prMes);
   m.cp_valid = ((r.trkStat >> 1) & 0x01) && std::isfinite(r.cpMes);
   if (!std::isfinite(m.doppler_hz)) m.doppler_hz = std::numeric_limits<float>::quiet_NaN();
   m.half_cyc = (r.trkStat >> 2) & 0x01;
@@ -302,7 +307,11 @@ Status Engine::process_measurements(std::uint16_t week, double tow_s, Span<const
   if (pending_) emit_pending();
   begin_epoch(week, tow_s);
   for (const Measurement& m : meas) {
-    if (!result_.meas.push_back(m)) ++result_.dropped_measurements;
+    if (!result_.meas.push_back(m)) {
+      ++result_.dropped_measurements;
+    } else if (!plausible_pseudorange(m.pseudorange_m)) {  // as RAWX's (a cut or garbled RINEX line)
+      result_.meas[result_.meas.size() - 1].pr_valid = false;
+    }
   }
   stats_.dropped_measurements += result_.dropped_measurements;
   emit_pending();

@@ -216,6 +216,10 @@ class Engine:
         #: Damage in inputs read outside the UBX core (RINEX navigation and observation files):
         #: {path: {counter: count}}, only files with damage; part of stats()["inputs"].
         self.input_damage: dict = {}
+        self._gunzipped: dict = {}  # gzip navigation files: {path: their gunzipped temporary copy}
+        self._gzip_cut: set = set()  # ... of them, those cut short
+        #: RINEX observation codes no skyvis signal maps, so not read: {path: ["G1W", ...]}.
+        self.input_unread: dict = {}
         #: RINEX navigation files loaded: {path: True when a load found a record within a day
         #: of its time}; False: another day's file, which gave nothing (not its header's
         #: ionosphere either).
@@ -357,9 +361,9 @@ class Engine:
         if os.path.isdir(path):
             raise SourceError(f"{path} is a directory, not a RINEX navigation file")
         try:
-            counts = self._core.load_rinex_nav(os.fspath(path), int(week), float(tow))
+            counts = self._core.load_rinex_nav(self._plain_nav(path), int(week), float(tow))
         except ValueError as exc:
-            raise SourceError(str(exc)) from None
+            raise SourceError(self._named(exc, path)) from None
         same_day = bool(counts.pop("same_day"))
         if centre is not None:  # a load of every set says nothing of the day
             key = os.fspath(path)
@@ -367,10 +371,57 @@ class Engine:
         if counts["malformed"]:  # records skipped: reported, never silently lost
             self.input_damage[os.fspath(path)] = {"malformed_records": counts["malformed"],
                                                   "first_error_line": counts["first_error_line"]}
+        if os.fspath(path) in self._gzip_cut:
+            self.input_damage.setdefault(os.fspath(path), {})["gzip_cut_short"] = 1
         if centre is not None and fallback:
             for system, n in self.fill_from_rinex_nav(path, centre).items():
                 counts[system] += n
         return counts
+
+    def _plain_nav(self, path) -> str:
+        """The path the core reads: the file itself, or for a gzip file (detected by content, as
+        observation files are) its text gunzipped once into a temporary file kept while the
+        engine lives."""
+        import tempfile
+        import zlib
+
+        from skyvis.errors import SourceError
+
+        key = os.fspath(path)
+        if key in self._gunzipped:
+            return self._gunzipped[key].name
+        try:
+            with open(key, "rb") as f:
+                if f.read(2) != b"\x1f\x8b":
+                    return key
+            with open(key, "rb") as f:
+                data = f.read()
+            text = bytearray()
+            while data:  # member by member; what a cut or damaged one held up to its end counts
+                z = zlib.decompressobj(16 + zlib.MAX_WBITS)
+                try:
+                    text += z.decompress(data)
+                except zlib.error:
+                    self._gzip_cut.add(key)
+                    break
+                if not z.eof:
+                    self._gzip_cut.add(key)
+                    break
+                data = z.unused_data
+        except OSError as exc:  # a missing file is the core's to say
+            if isinstance(exc, FileNotFoundError):
+                return key
+            raise SourceError(f"{key}: cannot read ({exc.strerror or exc})") from None
+        tmp = tempfile.NamedTemporaryFile(prefix="skyvis-nav-", suffix=".rnx")
+        tmp.write(text)
+        tmp.flush()
+        self._gunzipped[key] = tmp
+        return tmp.name
+
+    def _named(self, exc: Exception, path) -> str:
+        """The core's message about a gunzipped copy, naming the file the user gave."""
+        tmp = self._gunzipped.get(os.fspath(path))
+        return str(exc).replace(tmp.name, os.fspath(path)) if tmp is not None else str(exc)
 
     def fill_from_rinex_nav(self, path, centre: tuple[int, float]) -> dict:
         """For the satellites that still have no set: the one of a RINEX 3 navigation file
@@ -379,9 +430,9 @@ class Engine:
         from skyvis.errors import SourceError
 
         try:
-            counts = self._core.load_rinex_nav(os.fspath(path), int(centre[0]), float(centre[1]), fallback=True)
+            counts = self._core.load_rinex_nav(self._plain_nav(path), int(centre[0]), float(centre[1]), fallback=True)
         except ValueError as exc:
-            raise SourceError(str(exc)) from None
+            raise SourceError(self._named(exc, path)) from None
         key = os.fspath(path)
         self.nav_same_day[key] = self.nav_same_day.get(key, False) or bool(counts["same_day"])
         return {k: v for k, v in counts.items() if k not in ("malformed", "first_error_line", "same_day")}

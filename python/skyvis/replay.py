@@ -52,12 +52,19 @@ def _is_rewindable(source: Any) -> bool:
 
 
 def is_rinex_obs(source: Any) -> bool:
-    """True for a path whose first line is a RINEX observation header (plain or gzip)."""
+    """True for a path whose first line is a RINEX header (plain or gzip) of any file type, a
+    Hatanaka header, or a Unix-compressed (.Z) file: the RINEX reader then takes it, and says
+    clearly what it cannot read (a navigation file, Hatanaka, .Z, RINEX 2) instead of the UBX
+    reader's "no UBX frames"."""
     if not _is_regular_file(source):
         return False
+    if isinstance(source, (str, os.PathLike)):
+        with open(source, "rb") as raw:
+            if raw.read(2) == b"\x1f\x9d":
+                return True
     with open_source(source) as src:
         head = src.read(80)
-    return b"RINEX VERSION / TYPE" in head and head[20:21] in (b"O", b"o")
+    return b"RINEX VERSION / TYPE" in head or b"CRINEX VERS" in head
 
 
 def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int, float]]:
@@ -246,7 +253,9 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
             damage = {k: reader.stats[k] for k in RINEX_DAMAGE_COUNTERS if reader.stats[k]}
             if damage:
                 engine.input_damage[os.fspath(source)] = damage
+            if reader.unread_codes:
+                engine.input_unread[os.fspath(source)] = sorted(reader.unread_codes)
 
 
 #: What the RINEX observation reader skipped: reported in Engine.stats()["inputs"].
-RINEX_DAMAGE_COUNTERS = ("malformed_lines", "truncated_epochs", "read_errors")
+RINEX_DAMAGE_COUNTERS = ("malformed_lines", "truncated_epochs", "read_errors", "unknown_systems", "out_of_order_epochs")

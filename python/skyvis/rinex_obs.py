@@ -302,6 +302,8 @@ def _check_first_line(name: str, line: str) -> Tuple[float, str]:
     except ValueError:
         raise SkyvisError(f"{name}: not a RINEX observation file (bad version {line[0:9]!r})") \
             from None
+    if line[20] in "NGHL" or "NAV" in line[20:40].upper():
+        raise SkyvisError(f"{name}: a RINEX navigation file, not observations: give it with --nav")
     if line[20] != "O":
         raise SkyvisError(f"{name}: not a RINEX observation file (file type {line[20]!r})")
     if version < 3.0:
@@ -432,10 +434,14 @@ def _table(rows: List[tuple]) -> np.ndarray:
 
 def _value(line: str, i: int) -> float:
     """Observation i of a padded satellite line; NaN when blank or 0.0 (RINEX: missing).
-    ValueError for a field that is not a finite number (F14.3 cannot hold inf or nan)."""
+    ValueError for a field that is not an F14.3 number: not finite (F14.3 cannot hold inf or
+    nan), or without its decimal point in column 11 of the field (a line cut mid-number, whose
+    digits would read as another value)."""
     s = line[3 + _FIELD * i : 17 + _FIELD * i]
     if s.isspace():
         return _NAN
+    if s[10] != ".":
+        raise ValueError(f"observation {s.strip()!r} is not an F14.3 number")
     v = float(s)
     if not math.isfinite(v):
         raise ValueError(f"observation {s.strip()!r}")
@@ -455,7 +461,8 @@ class ObsReader:
     cycle_slip_lines, malformed_lines, truncated_epochs (fewer satellite lines than announced),
     read_errors (a cut or damaged gzip stream ended the file), unknown_signals (obs codes with
     no u-blox signal, once per header), unknown_systems (satellite lines of a system without
-    OBS TYPES or u-blox gnssId).
+    OBS TYPES or u-blox gnssId), out_of_order_epochs (an epoch at or before the previous one's
+    time: skipped, as RTKLIB keeps one record per time in order).
     """
 
     def __init__(self, path: PathLike, on_error: str = "skip") -> None:
@@ -466,7 +473,11 @@ class ObsReader:
         self.stats = {k: 0 for k in (
             "epochs", "rows", "event_records", "special_lines", "cycle_slip_records",
             "cycle_slip_lines", "malformed_lines", "truncated_epochs", "read_errors",
-            "unknown_signals", "unknown_systems")}
+            "unknown_signals", "unknown_systems", "out_of_order_epochs")}
+        self._last_t: Optional[float] = None  # GPS seconds of the last epoch given
+        #: System letter + RINEX signal code ("G1W") of every observation type no u-blox signal
+        #: here maps (its rows are not read).
+        self.unread_codes: set = set()
         self._f = _open_text(path)
         try:
             self._h, self._line_no = _read_header(self.name, self._f)
@@ -501,8 +512,9 @@ class ObsReader:
     # -- parsing ---------------------------------------------------------------------------
     def _set_plans(self) -> None:
         self._plans = _plans(self._h)
-        self.stats["unknown_signals"] += sum(
-            1 for plans in self._plans.values() for p in plans[1] if p.sig_mo is None)
+        unknown = [(sys_, p.code) for sys_, plans in self._plans.items() for p in plans[1] if p.sig_mo is None]
+        self.stats["unknown_signals"] += len(unknown)
+        self.unread_codes.update(f"{sys_}{code}" for sys_, code in unknown)
 
     def _damage(self, what: str) -> None:
         self.stats[what] += 1
@@ -575,6 +587,11 @@ class ObsReader:
                     return
                 pending = sl
                 continue
+            t_abs = week * SECONDS_PER_WEEK + tow
+            if self._last_t is not None and t_abs <= self._last_t + 1e-6:  # a repeat, or time going back
+                self._damage("out_of_order_epochs")
+                continue
+            self._last_t = t_abs
             yield self._build(week, tow, flag, clock_offset_s, sat_lines)
 
     def _header_record(self, line: str) -> None:
@@ -600,6 +617,9 @@ class ObsReader:
             sys_ = sl[:1]
             entry = plans_by_sys.get(sys_)
             gnss_id = GNSS_ID.get(sys_)
+            if sys_ not in "GRECJSI":  # not a satellite line at all
+                self._damage("malformed_lines")
+                continue
             if entry is None or gnss_id is None:
                 self.stats["unknown_systems"] += 1
                 continue

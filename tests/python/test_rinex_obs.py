@@ -229,6 +229,70 @@ def test_a_converted_log_positions_with_its_own_navigation_file(tmp_path):
     assert np.all(np.isfinite(err)) and np.mean(err) < 5.0  # WLS against RTKLIB SPP: measured 1.0 m (max 1.3)
 
 
+@pytest.mark.skipif(shutil.which("convbin") is None, reason="RTKLIB convbin not installed")
+def test_systems_measured_but_without_ephemeris_are_said(tmp_path):
+    """Found in review: a selected system the navigation files lack was dropped without a word.
+    The converted log's own nav file: a warning for each system with measurements and no record
+    there (read from the file here), none for the others."""
+    obs, nav = tmp_path / "x.obs", tmp_path / "x.nav"
+    subprocess.run(["convbin", "-r", "ubx", "-v", "3.04", "-od", "-os", "-o", str(obs), "-n", str(nav), str(BUNDLED_LOG)],
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    lines = nav.read_text().splitlines()
+    body = lines[next(i for i, ln in enumerate(lines) if "END OF HEADER" in ln) + 1:]
+    in_nav = {ln[0] for ln in body if ln[:1] in "GRECJ" and ln[1:3].isdigit()}
+    err = run_stream(obs, "--nav", nav, "-q").stderr.decode()
+    for letter, name in (("G", "GPS"), ("R", "GLONASS"), ("E", "Galileo"), ("C", "BeiDou")):  # all measured
+        said = f"warning: {name} measurements but no {name} ephemeris in the --nav files: {name} is not used" in err
+        assert said == (letter not in in_nav), (name, err)
+    # Not selected: not said.
+    assert "Galileo measurements" not in run_stream(obs, "--nav", nav, "-q", "--systems", "GRC").stderr.decode()
+
+
+@needs_hk
+def test_a_gzip_navigation_file_reads_like_plain(tmp_path):
+    """Found in review: gzip observation files were read, gzip navigation files refused as
+    "not a RINEX 3 navigation file". Now the same fixes; one cut short keeps its complete
+    records and says so."""
+    import gzip
+
+    nav_n, nav_b = HK_OBS.with_name("hksc1180.19n"), HK_OBS.with_name("hksc1180.19b")
+    lines = HK_OBS.read_text().splitlines(keepends=True)
+    starts = [i for i, ln in enumerate(lines) if ln.startswith(">")]
+    obs = tmp_path / "short.obs"
+    obs.write_text("".join(lines[: starts[0]] + lines[starts[0]: starts[40]]))
+    gz = tmp_path / "n.19n.gz"
+    gz.write_bytes(gzip.compress(nav_n.read_bytes()))
+    plain = run_stream(obs, "--nav", nav_n, nav_b, "-q")
+    zipped = run_stream(obs, "--nav", gz, nav_b, "-q")
+    assert zipped.returncode == 0 and zipped.stdout == plain.stdout and zipped.stdout
+    cut = tmp_path / "cut.19n.gz"
+    cut.write_bytes(gz.read_bytes()[: len(gz.read_bytes()) * 2 // 3])
+    err = run_stream(obs, "--nav", cut, nav_b, "-q").stderr.decode()
+    assert f"warning: {cut}: damaged input skipped (" in err and "gzip cut short 1" in err, err
+
+
+def test_repeated_and_earlier_epochs_are_skipped_and_counted(tmp_path):
+    """Found in review: a duplicated epoch and epochs going back in time were replayed as they
+    came (output time going backwards)."""
+    lines = header({"G": ["C1C"]})
+    for sec in (7.999, 8.999, 8.999, 9.999, 5.999, 10.999):
+        lines += [epoch_line(sec, 1), sat_line("G01", [2.1e7 + sec])]
+    reader = read_obs(write(tmp_path, lines))
+    tows = [e.tow for e in reader]
+    assert tows == sorted(tows) and len(tows) == 4
+    assert reader.stats["out_of_order_epochs"] == 2
+
+
+def test_observation_codes_no_signal_reads_are_said(tmp_path):
+    lines = header({"G": ["C1C", "C1W", "C2W"]})
+    lines += [epoch_line(7.999, 1), sat_line("G01", [2.1e7, 2.1e7, 2.1e7])]
+    err = run_stream(write(tmp_path, lines), "-q").stderr.decode()
+    assert "observation codes no skyvis signal reads, not used: G1W G2W" in err
+    only_header = write(tmp_path, header({"G": ["C1C"]}), "h.obs")
+    proc = run_stream(only_header, "-q")
+    assert proc.returncode == 0 and "holds no observation epoch" in proc.stderr.decode()
+
+
 def test_gps_week_tow_against_datetime():
     gps0 = dt.datetime(1980, 1, 6)
     for args in [(1980, 1, 6, 0, 0, 0.0), (2019, 4, 28, 12, 44, 33.997),
@@ -427,7 +491,51 @@ def test_empty_file_rejected(tmp_path):
 def test_navigation_file_rejected(tmp_path):
     p = write(tmp_path, [hline("     3.04           N: GNSS NAV DATA    M: Mixed",
                                "RINEX VERSION / TYPE"), hline("", "END OF HEADER")])
-    assert "not a RINEX observation file" in _error(p)
+    assert "a RINEX navigation file, not observations: give it with --nav" in _error(p)
+
+
+def test_a_line_cut_mid_number_is_malformed_not_a_value(tmp_path):
+    """Found in review: a last line cut to "G22  2343157" read as a 2343 km pseudorange. F14.3
+    has its decimal point in the field's column 11; without it the line is malformed."""
+    lines = header({"G": ["C1C"]})
+    lines += [epoch_line(7.999, 2), sat_line("G01", [2.1e7]), "G22  2343157"]
+    reader = read_obs(write(tmp_path, lines))
+    (epoch,) = list(reader)
+    assert epoch.meas["sv_id"].tolist() == [1]
+    assert reader.stats["malformed_lines"] == 1
+
+
+@pytest.mark.parametrize("case", ["nav", "hatanaka", "unix-z"])
+def test_what_the_cli_cannot_read_is_named(tmp_path, case):
+    """A navigation file, a Hatanaka file or a .Z file given as the source is said to be one,
+    not "no UBX frames"."""
+    if case == "nav":
+        p = write(tmp_path, [hline("     3.04           N: GNSS NAV DATA    M: Mixed", "RINEX VERSION / TYPE"),
+                             hline("", "END OF HEADER")], "n.rnx")
+        want = "a RINEX navigation file, not observations: give it with --nav"
+    elif case == "hatanaka":
+        p = write(tmp_path, [hline("3.0                 COMPACT RINEX FORMAT", "CRINEX VERS   / TYPE")], "x.obs")
+        want = "Hatanaka-compressed RINEX (.crx) is not supported"
+    else:
+        p = tmp_path / "x.obs.Z"
+        p.write_bytes(b"\x1f\x9d\x90" + bytes(200))
+        want = "Unix-compressed (.Z) files are not supported"
+    proc = run_stream(p)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1 and want in err, err
+
+
+def test_an_impossible_pseudorange_is_invalid_and_the_fix_kept(tmp_path):
+    """A well-formed but impossible pseudorange (2343 km: no satellite is nearer than ~19 000 km)
+    is not used, as a RAWX one is not; the other satellites still fix."""
+    import skyvis
+
+    lines = header({"G": ["C1C"]})
+    sats = [("G01", 2.10e7), ("G02", 2.2e7), ("G03", 2.3e7), ("G04", 2.4e7), ("G05", 2.343157e6)]
+    lines += [epoch_line(7.999, len(sats))] + [sat_line(n, [v]) for n, v in sats]
+    (epoch,) = list(skyvis.replay(write(tmp_path, lines)))
+    valid = dict(zip(epoch.meas["sv_id"].tolist(), epoch.meas["pr_valid"].tolist()))
+    assert valid == {1: True, 2: True, 3: True, 4: True, 5: False}
 
 
 def test_header_without_end_rejected(tmp_path):
@@ -546,7 +654,8 @@ def test_the_cli_reports_what_it_skipped_in_rinex_inputs(tmp_path):
     proc = run_stream(obs, "--nav", nav, nav_b, "--format", "summary")
     err = proc.stderr.decode()
     assert proc.returncode == 0 and "Traceback" not in err
-    assert f"warning: {obs}: damaged input skipped (malformed lines 3)" in err
+    # the 3 junk lines inside an epoch, and the 3 satellite lines they push out of it
+    assert f"warning: {obs}: damaged input skipped (malformed lines 6)" in err
     assert f"warning: {nav}: damaged input skipped (malformed records 1, the first at line {end + 3})" in err
     # Repeating --nav adds the files, as one list does.
     one = run_stream(obs, "--nav", nav_n, nav_b, "-q").stdout

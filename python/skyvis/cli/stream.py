@@ -393,7 +393,10 @@ def _warn_damaged_inputs(engine: Engine, args: argparse.Namespace) -> None:
         sys.stderr.write(f"{PROG}: warning: {path}: damaged input skipped ({what}{where})\n")
 
 
-def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: bool) -> None:
+_SYSTEM_LETTERS = {"G": "GPS", "R": "GLONASS", "E": "Galileo", "C": "BeiDou", "J": "QZSS"}
+
+
+def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: bool, measured_systems) -> None:
     """Inputs that gave nothing, said once each on stderr (shown with --quiet too). A log of
     frames without one RXM-RAWX epoch is a warning, not an error: its summary (the frames it
     holds) is still what was asked for."""
@@ -406,7 +409,21 @@ def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: b
         if not engine.nav_same_day.get(os.fspath(path), True):
             sys.stderr.write(f"{PROG}: warning: --nav {path} holds no ephemeris within a day of the log "
                              "(another day's file?): nothing of it was used, its header's ionosphere neither\n")
-    if stats["epochs"] > 0 and stats["epochs_with_fix"] == 0 and not any(engine.ephemeris_count().values()):
+    for path, codes in engine.input_unread.items():
+        sys.stderr.write(f"{PROG}: warning: {path}: observation codes no skyvis signal reads, not used: "
+                         f"{' '.join(codes)}\n")
+    if not serial_mode and stats["frames"] == 0 and stats["epochs"] == 0 and is_rinex_obs(args.source):
+        sys.stderr.write(f"{PROG}: warning: {args.source} holds no observation epoch\n")
+    counts = engine.ephemeris_count()
+    if any(counts.values()):  # systems measured that no ephemeris serves (none at all: said below)
+        from skyvis import _core
+
+        selected = {_SYSTEM_LETTERS[c] for c in (args.systems or "GRECJ").upper() if c in _SYSTEM_LETTERS}
+        names = {_core.gnss_name(g) for g in measured_systems}
+        for name in sorted(n for n in names & selected if counts.get(n, 1) == 0):
+            sys.stderr.write(f"{PROG}: warning: {name} measurements but no {name} ephemeris in "
+                             f"{'the --nav files' if args.nav else 'the log'}: {name} is not used\n")
+    if stats["epochs"] > 0 and stats["epochs_with_fix"] == 0 and not any(counts.values()):
         hint = "" if args.nav else ": give --nav with RINEX navigation files of the log's day"
         where = "the observation file" if stats["frames"] == 0 else "the log (no RXM-SFRBX)"
         where += " nor in the --nav files" if args.nav else ""
@@ -491,11 +508,13 @@ def run(args: argparse.Namespace) -> int:
                         prescan=False if args.no_prescan else None)
     output = _Output(args)
     records: list[dict] = []
+    measured_systems: set = set()  # systems with measurements, for the "no ephemeris of X" warning
     code = EXIT_OK
     try:
         try:
             for epoch in epochs:
                 output.write(epoch)
+                measured_systems.update(int(g) for g in set(epoch.meas["gnss_id"].tolist()))
                 if args.plot:
                     records.append(epoch_record(epoch))
         except SerialLost as exc:
@@ -511,7 +530,7 @@ def run(args: argparse.Namespace) -> int:
         # A bad input (SourceError above) gets exactly one error line: no summary, no counters.
         output.finish(engine)
         _warn_damaged_inputs(engine, args)
-        _warn_unused_inputs(engine, args, serial_mode)
+        _warn_unused_inputs(engine, args, serial_mode, measured_systems)
         if args.plot:
             from skyvis.plot import reference_coverage, write_plots
 
