@@ -196,13 +196,12 @@ def _skymask_params(specs: list[str]) -> dict:
     return out
 
 
-def _read_truth(path: str, timed: bool):
-    """The simulator truth file: every epoch's true skymask, and with `timed` its time and
-    position too (skyvis.sim.truth; --tle needs them, the skyplot only the first mask)."""
+def _read_truth(path: str):
+    """The simulator truth file: every epoch's time, position and true skymask (skyvis.sim.truth)."""
     from skyvis.sim.truth import SimTruth
 
     try:
-        return SimTruth(path, timed=timed)
+        return SimTruth(path)
     except OSError as exc:
         raise SkyvisError(f"cannot read truth {path}: {exc.strerror or exc}") from None
     except ValueError as exc:
@@ -481,7 +480,7 @@ def run(args: argparse.Namespace) -> int:
             reference = load_reference(args.reference)
         except (OSError, ValueError) as exc:
             raise SkyvisError(f"cannot read reference {args.reference}: {exc}") from None
-    truth = _read_truth(args.truth, timed=True) if args.truth else None
+    truth = _read_truth(args.truth) if args.truth else None
     if args.tle:
         engine.set_sky_point_source(_leo_source(args, truth))
     elif args.tle_time:
@@ -542,7 +541,7 @@ def run(args: argparse.Namespace) -> int:
             true_skymask = None  # the truth at the epoch whose estimate the skyplot draws (the last)
             if truth is not None and records:
                 try:
-                    true_skymask = _read_truth(args.truth, timed=True).mask_for(records)
+                    true_skymask = _read_truth(args.truth).mask_for(records)  # its own position checks
                 except ValueError as exc:
                     sys.stderr.write(f"{PROG}: warning: {exc}: skyplot.png is drawn without a true skymask\n")
             for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):

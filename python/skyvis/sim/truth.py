@@ -27,12 +27,10 @@ MEDIAN_EPOCHS = 10
 
 class SimTruth:
     """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
-    for a file that is not one (with the line). ``timed=False`` needs only each record's
-    ``skymask``, and then :meth:`mask_at` is not available."""
+    for a file that is not one (with the line)."""
 
-    def __init__(self, path: Union[str, Path], timed: bool = True) -> None:
+    def __init__(self, path: Union[str, Path]) -> None:
         self.path = str(path)
-        self.timed = timed
         self.leo_time_s: Optional[float] = None
         self._offsets: list = []  # horizontal offsets of the positions checked so far [m]
         times, ecef, index, masks = [], [], [], []
@@ -46,12 +44,10 @@ class SimTruth:
                     mask = tuple(float(v) for v in rec["skymask"])
                     if len(mask) != 360 or not all(np.isfinite(mask)):
                         raise ValueError(f"skymask has {len(mask)} values, not 360 finite ones")
-                    t, xyz = np.nan, [np.nan] * 3
-                    if timed:
-                        t = float(rec["week"]) * WEEK_S + float(rec["tow"])
-                        xyz = [float(v) for v in rec["ecef"]]
-                        if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
-                            raise ValueError("time or position is not finite")
+                    t = float(rec["week"]) * WEEK_S + float(rec["tow"])
+                    xyz = [float(v) for v in rec["ecef"]]
+                    if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
+                        raise ValueError("time or position is not finite")
                     if not times and rec.get("leo_time_s") is not None:
                         self.leo_time_s = float(rec["leo_time_s"])
                 except (ValueError, KeyError, TypeError) as exc:
@@ -71,8 +67,6 @@ class SimTruth:
 
     def epoch(self, week: int, tow: float) -> int:
         """Row of the truth epoch at this time; ValueError when the file has none there."""
-        if not self.timed:
-            raise ValueError(f"{self.path} was read without its times")
         t = week * WEEK_S + tow
         i = int(np.argmin(np.abs(self.times_s - t)))
         if abs(self.times_s[i] - t) > MATCH_S:
