@@ -14,8 +14,9 @@ namespace skyvis {
 namespace {
 
 constexpr double kSecondsPerWeek = 604800.0;
-// Pseudoranges no satellite gives: the nearest (GLONASS at the zenith) is ~1.9e7 m away and a
-// receiver clock keeps within a millisecond (3e5 m); GEO satellites are ~4e7 m away.
+// Pseudoranges no satellite gives: the nearest (GLONASS at the zenith) is ~1.9e7 m away, GEO
+// satellites ~4e7 m; receiver clocks drift by milliseconds between their jumps (the HK M8T's
+// bias spans -7 to +3 ms, 2e6 m), well inside the ~30 ms (9e6 m) these limits leave.
 constexpr double kMinPseudorange_m = 1e7;
 constexpr double kMaxPseudorange_m = 1e8;
 

@@ -125,6 +125,11 @@ class EpochResult:
         return format_utc(gps_to_utc(self.week, self.tow, self.leap_s))
 
 
+#: Compressed bytes a gzip navigation file is inflated by at a time: damage loses at most the
+#: text of the chunk it lies in.
+_GZIP_CHUNK = 4096
+
+
 class Engine:
     """Fixed-memory C++ engine: feed bytes in any chunking, get epochs back.
 
@@ -397,17 +402,22 @@ class Engine:
             with open(key, "rb") as f:
                 data = f.read()
             text = bytearray()
-            while data:  # member by member; what a cut or damaged one held up to its end counts
+            # Member by member, in chunks, so that what a cut or damaged member held before its
+            # end or damage counts; zero padding after the last member (tape blocks) is no damage.
+            while data and data.strip(b"\0"):
                 z = zlib.decompressobj(16 + zlib.MAX_WBITS)
                 try:
-                    text += z.decompress(data)
+                    for i in range(0, len(data), _GZIP_CHUNK):
+                        text += z.decompress(data[i:i + _GZIP_CHUNK])
+                        if z.eof:
+                            break
                 except zlib.error:
                     self._gzip_cut.add(key)
                     break
                 if not z.eof:
                     self._gzip_cut.add(key)
                     break
-                data = z.unused_data
+                data = z.unused_data + data[i + _GZIP_CHUNK:]
         except OSError as exc:  # a missing file is the core's to say
             if isinstance(exc, FileNotFoundError):
                 return key

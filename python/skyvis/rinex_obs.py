@@ -303,7 +303,8 @@ def _check_first_line(name: str, line: str) -> Tuple[float, str]:
         raise SkyvisError(f"{name}: not a RINEX observation file (bad version {line[0:9]!r})") \
             from None
     if line[20] in "NGHL" or "NAV" in line[20:40].upper():
-        raise SkyvisError(f"{name}: a RINEX navigation file, not observations: give it with --nav")
+        raise SkyvisError(f"{name}: a RINEX {version:g} navigation file, not observations: --nav takes "
+                          "navigation files (RINEX 3)")
     if line[20] != "O":
         raise SkyvisError(f"{name}: not a RINEX observation file (file type {line[20]!r})")
     if version < 3.0:
@@ -617,7 +618,7 @@ class ObsReader:
             sys_ = sl[:1]
             entry = plans_by_sys.get(sys_)
             gnss_id = GNSS_ID.get(sys_)
-            if sys_ not in "GRECJSI":  # not a satellite line at all
+            if not sys_ or sys_ not in "GRECJSI":  # not a satellite line at all (a blank one too)
                 self._damage("malformed_lines")
                 continue
             if entry is None or gnss_id is None:

@@ -7,6 +7,7 @@ import datetime as dt
 import gzip
 import math
 import shutil
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -271,6 +272,39 @@ def test_a_gzip_navigation_file_reads_like_plain(tmp_path):
     assert f"warning: {cut}: damaged input skipped (" in err and "gzip cut short 1" in err, err
 
 
+@needs_hk
+def test_a_damaged_or_padded_gzip_navigation_file(tmp_path):
+    """Found in review: one flipped byte at 3/4 of a gzip navigation file lost the whole file
+    (decompressed in one call); zero padding after the last member read as damage."""
+    import gzip
+
+    from skyvis.engine import Engine
+
+    nav_n = HK_OBS.with_name("hksc1180.19n")
+    good = gzip.compress(nav_n.read_bytes())
+    padded = tmp_path / "pad.19n.gz"
+    padded.write_bytes(good + bytes(512))
+    e = Engine()
+    assert e.load_rinex_nav(padded) == Engine().load_rinex_nav(nav_n)
+    assert os.fspath(padded) not in e.input_damage
+    damaged = bytearray(good)
+    damaged[len(good) * 3 // 4] ^= 0xFF
+    bad = tmp_path / "bad.19n.gz"
+    bad.write_bytes(bytes(damaged))
+    e = Engine()
+    counts = e.load_rinex_nav(bad)
+    assert counts["GPS"] > 0  # the records before the damage
+    assert e.input_damage[os.fspath(bad)]["gzip_cut_short"] == 1
+
+
+def test_a_blank_line_inside_an_epoch_is_malformed(tmp_path):
+    lines = header({"G": ["C1C"]})
+    lines += [epoch_line(7.999, 2), sat_line("G01", [2.1e7]), ""]
+    reader = read_obs(write(tmp_path, lines))
+    list(reader)
+    assert reader.stats["malformed_lines"] == 1 and reader.stats["unknown_systems"] == 0
+
+
 def test_repeated_and_earlier_epochs_are_skipped_and_counted(tmp_path):
     """Found in review: a duplicated epoch and epochs going back in time were replayed as they
     came (output time going backwards)."""
@@ -491,7 +525,7 @@ def test_empty_file_rejected(tmp_path):
 def test_navigation_file_rejected(tmp_path):
     p = write(tmp_path, [hline("     3.04           N: GNSS NAV DATA    M: Mixed",
                                "RINEX VERSION / TYPE"), hline("", "END OF HEADER")])
-    assert "a RINEX navigation file, not observations: give it with --nav" in _error(p)
+    assert "a RINEX 3.04 navigation file, not observations: --nav takes navigation files (RINEX 3)" in _error(p)
 
 
 def test_a_line_cut_mid_number_is_malformed_not_a_value(tmp_path):
@@ -512,7 +546,7 @@ def test_what_the_cli_cannot_read_is_named(tmp_path, case):
     if case == "nav":
         p = write(tmp_path, [hline("     3.04           N: GNSS NAV DATA    M: Mixed", "RINEX VERSION / TYPE"),
                              hline("", "END OF HEADER")], "n.rnx")
-        want = "a RINEX navigation file, not observations: give it with --nav"
+        want = "a RINEX 3.04 navigation file, not observations: --nav takes navigation files (RINEX 3)"
     elif case == "hatanaka":
         p = write(tmp_path, [hline("3.0                 COMPACT RINEX FORMAT", "CRINEX VERS   / TYPE")], "x.obs")
         want = "Hatanaka-compressed RINEX (.crx) is not supported"

@@ -319,6 +319,26 @@ def test_cli_plot_leaves_out_the_truth_of_another_point(tmp_path):
     assert r.returncode == 0 and "has no epoch at GPS week" in r.stderr and "drawn without" in r.stderr, r.stderr
 
 
+def test_a_short_log_checks_the_truth_on_the_fixes_it_has(tmp_path):
+    """Found in review: the median check waited for 10 fixes, so a shorter log drew another
+    point's truth without a word. Five fixes 400 m off: refused; the right place: taken."""
+    from skyvis.sim.truth import SimTruth
+
+    r = run_cli(BUNDLED_LOG, "-q", "-o", tmp_path / "o.jsonl")
+    records = [json.loads(line) for line in open(tmp_path / "o.jsonl", encoding="utf-8")][:5]
+    assert all(rec["fix"] for rec in records)
+    far = SimTruth(_truth_of_the_bundled_log(tmp_path / "far.jsonl", shift_m=400.0))
+    with pytest.raises(ValueError, match="first 5 positions lie a median 400 m"):
+        far.mask_for(records)
+    near = SimTruth(_truth_of_the_bundled_log(tmp_path / "near.jsonl"))
+    assert list(near.mask_for(records)) == [20.0] * 360 and near.positions_checked == 5
+    assert r.returncode == 0
+    # No fix at all (QZSS only: none in this log): the truth is drawn, and said to be unchecked.
+    r = run_cli(BUNDLED_LOG, "--systems", "J", "--plot", tmp_path / "p", "--truth", tmp_path / "far.jsonl", "-q",
+                "-o", tmp_path / "j.jsonl")
+    assert r.returncode == 0 and "no epoch has a fix to check" in r.stderr and "drawn unchecked" in r.stderr, r.stderr
+
+
 def test_cli_summary_reports_the_sky_visibility():
     from skyvis.replay import replay
 

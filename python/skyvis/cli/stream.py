@@ -24,6 +24,7 @@ from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
 from skyvis.replay import is_rinex_obs, replay
 from skyvis.serial_source import DEFAULT_BAUDRATE, DEFAULT_RECONNECT_S, open_serial
+from skyvis.sim.truth import MEDIAN_EPOCHS
 
 PROG = "skyvis-stream"
 EXIT_OK, EXIT_LOST, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -529,6 +530,11 @@ def run(args: argparse.Namespace) -> int:
         # A bad input (SourceError above) gets exactly one error line: no summary, no counters.
         output.finish(engine)
         _warn_damaged_inputs(engine, args)
+        if args.tle and 0 < truth.positions_checked < MEDIAN_EPOCHS:  # a short log: the median check at its end
+            try:
+                truth.check_median()
+            except ValueError as exc:
+                sys.stderr.write(f"{PROG}: warning: {exc}: its LEO labels are another place's\n")
         _warn_unused_inputs(engine, args, serial_mode, measured_systems)
         if args.plot:
             from skyvis.plot import reference_coverage, write_plots
@@ -540,10 +546,14 @@ def run(args: argparse.Namespace) -> int:
 
             true_skymask = None  # the truth at the epoch whose estimate the skyplot draws (the last)
             if truth is not None and records:
+                plot_truth = _read_truth(args.truth)  # its own position checks, from the first fix
                 try:
-                    true_skymask = _read_truth(args.truth).mask_for(records)  # its own position checks
+                    true_skymask = plot_truth.mask_for(records)
                 except ValueError as exc:
                     sys.stderr.write(f"{PROG}: warning: {exc}: skyplot.png is drawn without a true skymask\n")
+                if true_skymask is not None and plot_truth.positions_checked == 0:
+                    sys.stderr.write(f"{PROG}: warning: no epoch has a fix to check {args.truth} against: its true "
+                                     "skymask is drawn unchecked\n")
             for path in write_plots(records, args.plot, reference=reference, true_skymask=true_skymask):
                 if not args.quiet:
                     sys.stderr.write(f"{PROG}: wrote {path}\n")

@@ -94,15 +94,28 @@ class SimTruth:
                              "log's position: not the truth of this log")
         up = self.ecef_m[i] / np.linalg.norm(self.ecef_m[i])
         self._offsets.append(float(np.linalg.norm(d - up * d.dot(up))))
-        if len(self._offsets) == MEDIAN_EPOCHS and np.median(self._offsets) > MAX_MEDIAN_OFFSET_M:
-            raise ValueError(f"{self.path}: this log's first {MEDIAN_EPOCHS} positions lie a median "
-                             f"{np.median(self._offsets):.0f} m from the truth's (horizontally): the truth of "
+        if len(self._offsets) == MEDIAN_EPOCHS:
+            self.check_median()
+
+    @property
+    def positions_checked(self) -> int:
+        return len(self._offsets)
+
+    def check_median(self) -> None:
+        """ValueError when the positions checked so far (the first MEDIAN_EPOCHS at most) lie a
+        median MAX_MEDIAN_OFFSET_M off the truth's horizontally. check_position calls it at the
+        MEDIAN_EPOCHS-th position; call it at the end of a shorter log."""
+        first = self._offsets[:MEDIAN_EPOCHS]
+        if first and np.median(first) > MAX_MEDIAN_OFFSET_M:
+            raise ValueError(f"{self.path}: this log's first {len(first)} positions lie a median "
+                             f"{np.median(first):.0f} m from the truth's (horizontally): the truth of "
                              "another point, not of this log")
 
     def mask_for(self, records) -> np.ndarray:
         """The true skymask of the last of these JSON-lines records (the epoch whose estimate the
         skyplot draws), after checking the records' fixes against the truth's positions (as
-        mask_at); ValueError as mask_at."""
+        mask_at, the median check over however many fixes there are); ValueError as mask_at.
+        positions_checked then says on how many fixes the check rests (0: unchecked)."""
         for r in records[:-1]:
             if r.get("fix") and r.get("ecef") is not None:
                 self.check_position(self.epoch(r["week"], r["tow"]), r["ecef"])
@@ -110,4 +123,5 @@ class SimTruth:
         i = self.epoch(last["week"], last["tow"])
         if last.get("fix") and last.get("ecef") is not None:
             self.check_position(i, last["ecef"])
+        self.check_median()
         return self._masks[self._index[i]]
