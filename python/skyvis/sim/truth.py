@@ -32,7 +32,7 @@ class SimTruth:
     def __init__(self, path: Union[str, Path]) -> None:
         self.path = str(path)
         self.leo_time_s: Optional[float] = None
-        self._offsets: list = []  # horizontal offsets of the positions checked so far [m]
+        self._offsets: list = []  # horizontal offsets of the first MEDIAN_EPOCHS positions checked [m]
         times, ecef, index, masks = [], [], [], []
         seen: dict = {}
         with open(path, encoding="utf-8") as f:
@@ -92,10 +92,11 @@ class SimTruth:
         if offset > MAX_OFFSET_M:
             raise ValueError(f"{self.path} is the truth of a receiver {offset / 1000.0:.1f} km from this "
                              "log's position: not the truth of this log")
-        up = self.ecef_m[i] / np.linalg.norm(self.ecef_m[i])
-        self._offsets.append(float(np.linalg.norm(d - up * d.dot(up))))
-        if len(self._offsets) == MEDIAN_EPOCHS:
-            self.check_median()
+        if len(self._offsets) < MEDIAN_EPOCHS:  # the median rests on the first ones only
+            up = self.ecef_m[i] / np.linalg.norm(self.ecef_m[i])
+            self._offsets.append(float(np.linalg.norm(d - up * d.dot(up))))
+            if len(self._offsets) == MEDIAN_EPOCHS:
+                self.check_median()
 
     @property
     def positions_checked(self) -> int:
@@ -105,7 +106,7 @@ class SimTruth:
         """ValueError when the positions checked so far (the first MEDIAN_EPOCHS at most) lie a
         median MAX_MEDIAN_OFFSET_M off the truth's horizontally. check_position calls it at the
         MEDIAN_EPOCHS-th position; call it at the end of a shorter log."""
-        first = self._offsets[:MEDIAN_EPOCHS]
+        first = self._offsets
         if first and np.median(first) > MAX_MEDIAN_OFFSET_M:
             raise ValueError(f"{self.path}: this log's first {len(first)} positions lie a median "
                              f"{np.median(first):.0f} m from the truth's (horizontally): the truth of "
@@ -116,12 +117,8 @@ class SimTruth:
         skyplot draws), after checking the records' fixes against the truth's positions (as
         mask_at, the median check over however many fixes there are); ValueError as mask_at.
         positions_checked then says on how many fixes the check rests (0: unchecked)."""
-        for r in records[:-1]:
+        for r in records:
             if r.get("fix") and r.get("ecef") is not None:
                 self.check_position(self.epoch(r["week"], r["tow"]), r["ecef"])
-        last = records[-1]
-        i = self.epoch(last["week"], last["tow"])
-        if last.get("fix") and last.get("ecef") is not None:
-            self.check_position(i, last["ecef"])
         self.check_median()
-        return self._masks[self._index[i]]
+        return self._masks[self._index[self.epoch(records[-1]["week"], records[-1]["tow"])]]
