@@ -36,8 +36,8 @@ def real(name: str, value: Any, lo: Optional[float] = None, hi: Optional[float] 
     below = lo is not None and (v <= lo if lo_open else v < lo)
     above = hi is not None and (v >= hi if hi_open else v > hi)
     if not math.isfinite(v) or below or above:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
+        left = "(" if lo_open or lo is None else "["  # an unbounded end is open: inf is refused
+        right = ")" if hi_open or hi is None else "]"
         span = f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
         raise ValueError(f"{name} must be a finite number in {span}, not {_show(value)}")
     return v
@@ -53,7 +53,7 @@ def whole(name: str, value: Any, lo: Optional[int] = None, hi: Optional[int] = N
         raise ValueError(f"{name} must be a whole number, not {_show(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise ValueError(f"{name} must be in [{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}], "
+        raise ValueError(f"{name} must be in {'(-inf' if lo is None else f'[{lo}'}, {'inf)' if hi is None else f'{hi}]'}, "
                          f"not {_show(value)}")
     return v
 

@@ -256,7 +256,7 @@ class Engine:
         svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
         if label_margin is not None:
             label_margin = _args.real("skymask label margin", label_margin, 0.0)
-        window_s = _args.real("skymask window_s", window_s, 0.0)
+        window_s = _args.real("skymask window_s", window_s, 0.0, 1e30, hi_open=True)  # the core holds a float
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))

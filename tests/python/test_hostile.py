@@ -318,7 +318,10 @@ def test_measurements_outside_the_week_are_refused(tow):
 
 @pytest.mark.parametrize("args, message", [
     (["--nav", "/tmp"], "is a directory, not a RINEX navigation file"),
-    (["--skymask-window", "1e308"], "window_s must be finite, >= 0 and below 1e30"),
+    # one message for every unusable window: negative, infinite, beyond the core's float
+    (["--skymask-window", "1e308"], "window_s must be a finite number in [0, 1e+30), not 1e+308"),
+    (["--skymask-window", "inf"], "window_s must be a finite number in [0, 1e+30), not inf"),
+    (["--skymask-window", "-5"], "window_s must be a finite number in [0, 1e+30), not -5.0"),
 ])
 def test_unusable_values_are_named_in_the_error(args, message):
     proc = run_cli(BUNDLED_LOG, *args)
