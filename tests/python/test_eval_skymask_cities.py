@@ -31,8 +31,8 @@ def test_uniform_grid_street_has_the_canyon_elevations():
     north–south street, 3 m east of its centre line, the walls rise to atan(18.5 / 5) east and
     atan(18.5 / 11) west; looking along the street the view runs out over the grid."""
     mod = tool_module()
-    kind = dict(block_x=lambda r: 80.0, block_y=lambda r: 80.0, street=lambda r: 16.0,
-                lot=lambda r: 20.0, height=lambda r: 20.0)
+    kind = dict(block_x_m=lambda r: 80.0, block_y_m=lambda r: 80.0, street_m=lambda r: 16.0,
+                lot_m=lambda r: 20.0, height_m=lambda r: 20.0)
     city, streets, (width, depth) = mod.grid_city(kind, np.random.default_rng(0))
     assert (width, depth) == (5 * 80 + 6 * 16, 5 * 80 + 6 * 16)
     east = 2 * (16 + 80) + 8.0 + 3.0          # third north–south street, 3 m east of its centre
@@ -44,20 +44,32 @@ def test_uniform_grid_street_has_the_canyon_elevations():
     # Along the street the nearest wall corner ahead is the block's end, 40 m north, the street's
     # far kerb 5 m east: the 1° sector at 0° sees only what lies beyond.
     assert mask[359] < math.degrees(math.atan(rise / 40.0))
-    # Street points stay on the street, away from the kerbs, in the city's middle.
-    pts = mod.street_points(city, streets, (width, depth), np.random.default_rng(1), 30)
-    for e, n, m in pts:
-        assert 0.2 * width <= e <= 0.8 * width or 0.2 * depth <= n <= 0.8 * depth
-        assert m.min() < 89.0  # open sky somewhere: not inside a building
+    # Street points lie on the four inner streets of each direction (not the ring road), 1.5 m
+    # from their kerbs, in the middle 60 % along them.
+    inner = [(96.0 + 96.0 * k + 1.5, 112.0 + 96.0 * k - 1.5) for k in range(4)]
+    pts = mod.street_points(city, streets, (width, depth), np.random.default_rng(1), 200)
+    on = {"north–south": 0, "east–west": 0}
+    for e, n, _ in pts:
+        north_south = any(a <= e <= b for a, b in inner) and 0.2 * depth <= n <= 0.8 * depth
+        east_west = any(a <= n <= b for a, b in inner) and 0.2 * width <= e <= 0.8 * width
+        assert north_south or east_west, (e, n)
+        on["north–south"] += north_south
+        on["east–west"] += east_west
+    assert min(on.values()) > 50
 
 
-def test_table_baseline_matches_a_recomputation():
-    r = subprocess.run([sys.executable, str(TOOL), "--city", "suburb", "--points", "3", "--window", "60",
-                        "--step", "30"], capture_output=True, text=True, timeout=300)
+def test_table_matches_a_recomputation():
+    """The tool's rows against the same draws recomputed here: the city, points and times from
+    the seed, the sky at --lat, the LOS rule, the accumulation and the naive baseline written
+    afresh (the estimators themselves have their own tests), and the difference table against
+    the first one."""
+    lat_deg = 52.5
+    r = subprocess.run([sys.executable, str(TOOL), "--city", "suburb", "--points", "4", "--window", "90",
+                        "--step", "30", "--lat", str(lat_deg)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    rows = [line for line in r.stdout.splitlines() if line.startswith("| suburb")]
-    assert [row.split("|")[2].strip() for row in rows] == ["single epoch", "accumulated 60 s"]
-    # The naive baseline of the single-epoch row, written afresh from the same draws.
+    table, differences = r.stdout.split("Each estimator minus the baseline")
+    rows = [line for line in table.splitlines() if line.startswith("| suburb (52.5°)")]
+    assert [row.split("|")[2].strip() for row in rows] == ["single epoch", "accumulated 90 s"]
     mod = tool_module()
     import skyvis.skymask as sm
     from skyvis.gpstime import parse_utc, utc_to_gps
@@ -69,27 +81,50 @@ def test_table_baseline_matches_a_recomputation():
     city, streets, extent = mod.grid_city(kind, rng)
     gnss = LeoConstellation(receiver_gnss(load_tles([GNSS_TLE])))
     week, tow = utc_to_gps(parse_utc("2024-07-16T12:00:00Z"), 18)
-    errs, dels = [], []
-    for e, n, mask in mod.street_points(city, streets, extent, rng, 3):
-        t = week * 604800.0 + tow + rng.uniform(-12.0, 12.0) * 3600.0
-        _, az, el = gnss.az_el(int(t // 604800), t % 604800, kind["lat"], kind["lon"], 0.0)
+    grid = np.arange(1.0, 361.0)
+
+    def points(t, mask):
+        _, az, el = gnss.az_el(int(t // 604800), t % 604800, lat_deg, kind["lon_deg"], 0.0)
         az, el = az[el > 0], el[el > 0]
-        los = el > mask[(np.ceil(az).astype(int) - 1) % 360]
-        grid = np.arange(1.0, 361.0)
+        return az, el, el > mask[(np.ceil(az).astype(int) - 1) % 360]
+
+    def naive(az, el, los):
         near = np.abs((grid[:, None] - az[None, :] + 180.0) % 360.0 - 180.0) <= 15.0
-        est = 0.5 * (np.where(near & ~los, el, 0.0).max(axis=1, initial=0.0)
-                     + np.where(near & los, el, 90.0).min(axis=1, initial=90.0))
-        errs.append(abs(sm.sky_visibility(est) - sky_visibility(mask)) * 100.0)
-        dels.append(np.mean(np.abs(est - mask)))
-    cells = rows[0].split("|")
-    naive = cells[-2].strip()  # "a (±b) / c"
-    assert float(naive.split()[0]) == pytest.approx(np.mean(errs), abs=0.06)
-    assert float(naive.split("/")[-1]) == pytest.approx(np.mean(dels), abs=0.06)
+        return 0.5 * (np.where(near & ~los, el, 0.0).max(axis=1, initial=0.0)
+                      + np.where(near & los, el, 90.0).min(axis=1, initial=90.0))
+
+    got = {c: {m: [] for m in ("spline", "svm", "naive")} for c in ("single", "accumulated")}
+    for _, _, mask in mod.street_points(city, streets, extent, rng, 4):
+        t = week * 604800.0 + tow + rng.uniform(-12.0, 12.0) * 3600.0
+        acc = sm.Accumulator(window_s=90.0)
+        for dt in (0.0, 30.0, 60.0):
+            acc.add(t + dt, *points(t + dt, mask))
+        for config, (az, el, los) in (("single", points(t, mask)), ("accumulated", acc.points())):
+            for m in got[config]:
+                est = naive(np.asarray(az, float), np.asarray(el, float), np.asarray(los, bool)) if m == "naive" \
+                    else sm.estimate(az, el, los, method=m)
+                err = (sm.sky_visibility(est) - sky_visibility(mask)) * 100.0
+                got[config][m].append((abs(err), err, np.mean(np.abs(est - mask))))
+    for row, config in zip(rows, ("single", "accumulated")):
+        cells = [c.strip() for c in row.strip("|").split("|")][3:]
+        for cell, m in zip(cells, ("spline", "svm", "naive")):
+            absolute, signed, dels = np.mean(got[config][m], axis=0)
+            shown = cell.replace("(", " ").replace(")", " ").replace("/", " ").split()
+            assert [float(x) for x in shown] == pytest.approx([absolute, signed, dels], abs=0.051), (config, m)
+    # spline − naive in the difference table: the per-point mean of the same rows.
+    diff = next(line for line in differences.splitlines() if line.startswith("| suburb (52.5°) | single epoch"))
+    spline_cell = diff.split("|")[3].split("/")
+    d = np.array(got["single"]["spline"]) - np.array(got["single"]["naive"])
+    assert float(spline_cell[0].split("±")[0]) == pytest.approx(d[:, 0].mean(), abs=0.051)
+    assert float(spline_cell[1].split("±")[0]) == pytest.approx(d[:, 2].mean(), abs=0.051)
 
 
-def test_bad_arguments_are_one_line_errors():
-    r = subprocess.run([sys.executable, str(TOOL), "--points", "0"], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
-    r = subprocess.run([sys.executable, str(TOOL), "--gnss-tle", "/nonexistent.txt"], capture_output=True, text=True,
-                       timeout=60)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+@pytest.mark.parametrize("args", [["--points", "0"], ["--gnss-tle", "/nonexistent.txt"], ["--window", "inf"],
+                                  ["--step", "1e-12"], ["--step", "1000"], ["--tle-max", "1000"],
+                                  ["--tle", "/dev/null"], ["--tle-time", "2025-03-01T00:00:00Z"],
+                                  ["--tle-time", "noon"], ["--lat", "95"]])
+def test_bad_arguments_are_one_line_errors(args):
+    r = subprocess.run([sys.executable, str(TOOL), "--points", "2", *args], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stdout == ""
