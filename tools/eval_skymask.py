@@ -162,8 +162,9 @@ def print_table(title: str, locs, results, sm) -> dict:
     print("| **worst location** | | " + " | ".join(f"| {np.max(errs[m]):.1f} | {np.max(dels[m]):.1f}"
                                                   for m in METHODS) + " |")
     if missing:
-        print(f"\nNo estimate at {', '.join(missing)} (no labelled satellite in any evaluated epoch); "
-              "the means are over the other locations.")
+        print(f"\nNo estimate at {', '.join(missing)} (in no evaluated epoch a labelled satellite with an elevation "
+              "outside the label margin: the engine labels nothing before its first position); the means are over "
+              "the other locations.")
     means = {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
     means["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
     means["sampled"] = float(np.mean(sampled))
@@ -207,7 +208,7 @@ def classified_point_sets(loc: Location, classifier: str, nav, every: int):
                 if key in state:
                     total += 1
                     right += state[key] == (row["label"] == 0)
-    return sets, (right / total if total else float("nan")), margin
+    return sets, (right, total), margin
 
 
 def sensitivity(locs, sm, runs: int, seed: int = 1) -> None:
@@ -348,7 +349,8 @@ def evaluate(truth_files, args, nav, leo_tles, gnss_tles) -> None:
             summary[f"GNSS (simulated, {args.sim_systems}), single epoch, {classifier} classification"] = print_table(
                 f"4. GNSS only (simulated, {args.sim_systems}), single epoch, {classifier.upper()} classification by the engine (paper 000 Table 7), "
                 f"label margin {margin:g}; classification accuracy of the sky table per location: "
-                + ", ".join(f"{l.name} {a * 100:.1f} %" for l, a in zip(locs, accs)), locs, results, sm)
+                + ", ".join(f"{l.name} {100 * a[0] / a[1]:.1f} % of {a[1]}" if a[1] else f"{l.name} — (none labelled)"
+                            for l, a in zip(locs, accs)), locs, results, sm)
 
     print("\n### Summary: mean over locations, |sky-visibility error| pp / |Δelevation| °\n")
     print("| configuration | " + " | ".join(METHODS) + " |")
@@ -393,10 +395,11 @@ def main() -> int:
     tle_dir = ROOT.parent / "shared" / "data" / "tle" / "celestrak_2024-07-16"
     ap.add_argument("--tle", nargs="*", default=[str(tle_dir / n) for n in DEFAULT_TLES],
                     help="LEO element sets (default: the 2024 CelesTrak set of paper 001's constellations); "
-                         "none: skip the LEO table")
+                         "the option with no file: skip the LEO table")
     ap.add_argument("--gnss-tle", nargs="*", default=[str(tle_dir / "gnss.txt")],
                     help="GNSS element sets for the multi-GNSS sky of tables 1–3b (default: the 2024 CelesTrak "
-                         "GNSS set; its GPS, GLONASS, Galileo, BeiDou and QZSS satellites); none: skip")
+                         "GNSS set; its GPS, GLONASS, Galileo, BeiDou and QZSS satellites); the option with no "
+                         "file: skip")
     ap.add_argument("--tle-time", default="2024-07-16T12:00:00Z", help="UTC of the LEO sky at each scenario start")
     ap.add_argument("--tle-max", type=int, default=200, help="LEO points per epoch (as skyvis-stream --tle-max)")
     ap.add_argument("--leo-every", type=int, default=10, help="LEO points every N seconds when accumulating")

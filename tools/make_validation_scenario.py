@@ -12,12 +12,14 @@ under a bridge or overhang (all 90°) and with a true sky visibility of at least
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+# As the scenarios in scenarios/ name them (relative to that folder).
 GPKG = "../../shared/data/buildings/shibuya_plateau/phase2_geometry_buildings.gpkg"
 EPHEMERIS = ("../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19n",
              "../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19b")
@@ -71,6 +73,11 @@ def main() -> int:
         return 2
     city = City.from_geopackage(gpkg)
     points = draw(city, args.points, np.random.default_rng(args.seed))
+    # A scenario's paths are relative to the scenario file: write them from wherever it goes.
+    # (normpath, not resolve: a ../shared that is a symlink stays ../shared)
+    here = os.path.dirname(os.path.abspath(args.output))
+    ephemeris = [os.path.relpath(os.path.normpath(ROOT / "scenarios" / e), here) for e in EPHEMERIS]
+    geopackage = os.path.relpath(os.path.normpath(ROOT / "scenarios" / GPKG), here)
     lines = [
         "# Validation set for skymask estimator choices (written by tools/make_validation_scenario.py",
         f"# --points {args.points} --seed {args.seed}): random outdoor points of the Shibuya model, outside",
@@ -78,8 +85,8 @@ def main() -> int:
         "# points (shibuya10), at 03:00 GPS time (training: 08:00 and 18:00, evaluation: 12:00), 5 min each.",
         "[scenario]",
         'name = "validation_random"',
-        f'ephemeris = ["{EPHEMERIS[0]}",',
-        f'             "{EPHEMERIS[1]}"]',
+        f'ephemeris = ["{ephemeris[0]}",',
+        f'             "{ephemeris[1]}"]',
         "start = { week = 2051, tow = 10800.0 }",
         "duration_s = 300",
         "rate_hz = 1",
@@ -87,7 +94,7 @@ def main() -> int:
         f"seed = {args.seed}",
         "",
         "[city]",
-        f'geopackage = "{GPKG}"',
+        f'geopackage = "{geopackage}"',
     ]
     for k, (lat, lon, vis) in enumerate(points, 1):
         lines += ["", "[[points]]", f'name = "R{k:02d}"  # true sky visibility {vis * 100:.1f} %',

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -248,6 +249,10 @@ class Engine:
 
         if method not in SKYMASK_METHODS:
             raise ValueError(f"skymask must be one of {', '.join(SKYMASK_METHODS)}, not {method!r}")
+        for what, given in (("skymask_params", params), ("skymask_accumulate", accumulate)):
+            if given is not None and not (isinstance(given, Mapping) and all(isinstance(k, str) for k in given)):
+                raise TypeError(f"{what} must be a dict of parameter names to values, not "
+                                f"{type(given).__name__} {_args._show(given)}")
         if method == "off" and params:
             raise ValueError("skymask parameters given with skymask off")
         if method in ("spline", "svm"):

@@ -8,10 +8,14 @@
 Element i of a mask is the boundary elevation at azimuth i+1° (paper 000: az = 1°, …, 360°).
 ``los`` is boolean: False for NLOS and for non-tracked satellites. Azimuths may be any value
 (wrapped); elevations must be finite and within [-90, 90] (below 0 counts as 0). Estimators run
-in the C++ core (include/skyvis/skymask/); parameters default to the papers' values.
+in the C++ core (include/skyvis/skymask/); parameters default to the papers' values where the
+papers give one, and to values chosen on the training sites where they do not or where DESIGN.md
+(Skymask) says why not (the spline's p and blend weight, its envelope refits and gap scaling,
+the SVM's σ rule and read-out).
 """
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -40,16 +44,31 @@ NAIVE_DEFAULTS = dict(window_deg=15.0)
 
 
 def _numbers(name: str, values: Any) -> np.ndarray:
+    """values as a flat float64 array; TypeError naming `name` for None, text, booleans or other
+    things that are not numbers (numpy would turn None into NaN and "10" into 10.0)."""
+    bad = TypeError(f"{name} must be numbers, not {type(values).__name__} {_args._show(values)}")
+    if values is None or isinstance(values, (str, bytes)):
+        raise bad
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nesting
+        raise bad from None
+    if raw.size and raw.dtype.kind not in "iuf" and not (
+            raw.dtype.kind == "O" and all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+                                          for v in raw.ravel())):
+        raise bad
     try:
         return np.asarray(values, dtype=np.float64).ravel()
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be numbers, not {type(values).__name__}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise bad from None
 
 
 def _points(az_deg: Any, el_deg: Any, los: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     az = _numbers("az_deg", az_deg)
     el = _numbers("el_deg", el_deg)
     lo = np.asarray(los).ravel()
+    if lo.dtype.kind not in "biuf" and lo.size:  # 1+0j or "1" is not a label
+        raise TypeError(f"los must be booleans (True = LOS), not {lo.dtype} values")
     if not (az.size == el.size == lo.size):
         raise ValueError(f"az_deg, el_deg and los differ in length ({az.size}, {el.size}, {lo.size})")
     if lo.dtype != bool:
@@ -73,6 +92,11 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     out = dict(defaults)
     for key, value in given.items():
         kind = type(defaults[key])
+        if kind is str:
+            if not isinstance(value, str):
+                raise ValueError(f"{method} parameter {key} must be a name, not {value!r}")
+            out[key] = value
+            continue
         try:  # the core takes the defaults' types (int counts, float angles)
             number = float(value) if kind is int else None
             out[key] = kind(value) if kind is not int else int(number)
@@ -80,6 +104,9 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
             raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
         if kind is int and out[key] != number:  # 2.7 satellites: refused, not truncated
             raise ValueError(f"{method} parameter {key} must be a whole number, not {value!r}")
+        if kind is int and not -2**31 <= out[key] < 2**31:  # a C++ int in the core
+            raise ValueError(f"{method} parameter {key} must be a whole number in [-2147483648, 2147483647], "
+                             f"not {value!r}")
     return out
 
 
@@ -148,7 +175,10 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     they assume of unseen sky: the spline 90° everywhere (paper 000: no sky outline; ``info``
     says ``sky_default``), the SVM and the baseline 45° where nothing lies near (the SVM's
     decision between its LOS anchors at 90° and NLOS anchors at 0°; the baseline's midpoint
-    of 0° and 90°). Only LOS points give an open sky below them."""
+    of 0° and 90°). With LOS points but no NLOS point the spline's building outline is its 5°
+    default everywhere, and so is its boundary (paper 000: no NLOS, no building outline)."""
+    if not isinstance(info, (bool, np.bool_)):
+        raise TypeError(f"info must be True or False, not {info!r}")
     az, el, lo = _points(az_deg, el_deg, los)
     if az.size > _core.MAX_SKYMASK_POINTS:
         raise ValueError(f"{az.size} points: an estimate takes at most {_core.MAX_SKYMASK_POINTS} (the core's "
@@ -214,8 +244,7 @@ class Accumulator:
     def __init__(self, **params: Any) -> None:
         p = _params(ACCUMULATOR_DEFAULTS, params, "accumulator")
         for key in ("window_s", "min_separation_deg", "motion_reset_m", "boundary_bin_deg"):
-            if not (np.isfinite(p[key]) and 0 <= p[key] < 1e30):  # the core holds them as floats
-                raise ValueError(f"accumulator {key} must be finite, >= 0 and below 1e30, not {p[key]!r}")
+            _args.real(f"accumulator {key}", p[key], 0.0, 1e30, hi_open=True)  # the core holds them as floats
         if 0 < p["boundary_bin_deg"] < 360.0 / _core.BOUNDARY_BINS:
             raise ValueError(f"accumulator boundary_bin_deg must be 0 or >= {360.0 / _core.BOUNDARY_BINS:g}, "
                              f"not {p['boundary_bin_deg']!r}")

@@ -27,6 +27,10 @@ from skyvis.errors import SkyPointSourceError
     (dict(cn0_thresholds={(99, 99): 30.0}), ValueError, "no signal"),  # it would apply to nothing
     (dict(skymask_window_s="600"), TypeError, "window_s"),
     (dict(skymask_label_margin="1"), TypeError, "label margin"),
+    (dict(skymask_params=[1]), TypeError, "skymask_params"),
+    (dict(skymask_params="p=3e-5"), TypeError, "skymask_params"),  # not read as the parameters -, 3, 5, =, e
+    (dict(skymask_accumulate=[1]), TypeError, "skymask_accumulate"),
+    (dict(skymask_params={"min_selected": 2**31}), ValueError, "min_selected"),  # beyond a C++ int
 ])
 def test_engine_options(kwargs, error, named):
     with pytest.raises(error, match=named):
@@ -104,6 +108,22 @@ def test_estimate_names_the_parameter_out_of_range():
         sm.estimate(az, el, los, middle_gap_deg=100.0, large_gap_deg=80.0)
     with pytest.raises(ValueError, match="C=nan"):
         sm.estimate(az, el, los, method="svm", C=float("nan"))
+
+
+@pytest.mark.parametrize("args, kwargs, error, named", [
+    ((None, [1.0], [True]), {}, TypeError, "az_deg"),        # numpy would make None a NaN
+    ((["10"], [1.0], [True]), {}, TypeError, "az_deg"),      # ... and "10" a 10.0
+    (([True], [1.0], [True]), {}, TypeError, "az_deg"),
+    (([10.0], [[1.0], [2.0, 3.0]], [True]), {}, TypeError, "el_deg"),
+    (([10.0], [1.0], [1 + 0j]), {}, TypeError, "los"),       # not a label
+    (([10.0], [1.0], [True]), dict(info="yes"), TypeError, "info"),
+    (([10.0], [1.0], [True]), dict(method="svm", readout=None), ValueError, "readout"),
+    (([10.0], [1.0], [True]), dict(min_selected=2**31), ValueError, "min_selected"),
+    (([10.0], [1.0], [True]), dict(rectify_iterations=1e20), ValueError, "rectify_iterations"),
+])
+def test_estimate_names_what_it_cannot_take(args, kwargs, error, named):
+    with pytest.raises(error, match=named):
+        sm.estimate(*args, **kwargs)
 
 
 def test_skymask_shapes_and_positions():

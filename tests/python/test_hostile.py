@@ -280,13 +280,20 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     (["--timeout", "5"], "--timeout applies to a serial port"),
     (["--reconnect-timeout", "99"], "--reconnect-timeout applies to a serial port"),
     (["--mode", "ls", "--weighting", "elevation"], "--mode ls weighs every measurement equally"),
+    (["--format", "nmea", "--skymask", "svm"], "--skymask svm does nothing with --format nmea"),
+    (["--format", "nmea", "--skymask-window", "900"], "--skymask-window does nothing with --format nmea"),
+    (["--format", "nmea", "--skymask-param", "p=1e-6"], "--skymask-param does nothing with --format nmea"),
+    (["--skymask-param", "p=1e-6", "--skymask-param", "p=2e-6"], "--skymask-param p is given twice"),
+    (["--skymask-param", "min_selected=1e20"], "min_selected must be a whole number in"),
+    (["--plot", "@DIR@", "--truth", "@LOG@"], "not a simulator truth file (JSON lines): it holds bytes that"),
 ], ids=lambda a: " ".join(a) if isinstance(a, list) else "")
 def test_options_that_would_do_nothing_are_errors(tmp_path, args, message):
     ref = tmp_path / "ref.csv"
     ref.write_text("2300,100,35.0,139.0,40.0\n")
     truth = tmp_path / "t.truth.jsonl"
     truth.write_text('{"skymask": [' + ",".join(["10"] * 360) + "]}\n")
-    args = [str(ref) if a == "@REF@" else str(truth) if a == "@TRUTH@" else a for a in args]
+    places = {"@REF@": ref, "@TRUTH@": truth, "@DIR@": tmp_path, "@LOG@": BUNDLED_LOG}  # a log is not a truth
+    args = [str(places.get(a, a)) for a in args]
     proc = run_cli(BUNDLED_LOG, *args)
     _one_clean_error_line(proc)
     assert message in proc.stderr.decode()

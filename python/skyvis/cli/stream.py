@@ -190,6 +190,8 @@ def _skymask_params(specs: list[str]) -> dict:
         try:
             if not sep:
                 raise ValueError
+            if key in out:
+                raise SkyvisError(f"--skymask-param {key} is given twice ({key}={out[key]!r} and {spec!r})")
             out[key] = value.strip() if key in _TEXT_PARAMS else float(value)
         except ValueError:
             raise SkyvisError(f"--skymask-param {spec!r}: expected KEY=NUMBER, e.g. p=1e-6 "
@@ -294,6 +296,7 @@ def _check_output(args: argparse.Namespace) -> None:
 
 def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
     """Options that would have no effect with the others given are errors, not ignored."""
+    args.skymask_given = args.skymask not in (None, "off")
     if args.classifier == "none":  # the skymask takes the classifier's labels: without, nothing
         given = [name for name, on in (("--skymask " + str(args.skymask), args.skymask not in (None, "off")),
                                        ("--skymask-window", args.skymask_window is not None),
@@ -310,6 +313,15 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
             raise SkyvisError(f"--cn0-threshold applies to --classifier cn0, not {args.classifier}")
         if args.cn0_threshold_signal:
             raise SkyvisError(f"--cn0-threshold-signal applies to --classifier cn0, not {args.classifier}")
+    if args.format == "nmea" and not args.plot:  # NMEA sentences carry no skymask
+        given = [name for name, on in (("--skymask " + str(args.skymask), args.skymask_given),
+                                       ("--skymask-window", args.skymask_window is not None),
+                                       ("--skymask-label-margin", args.skymask_label_margin is not None),
+                                       ("--skymask-param", bool(args.skymask_param)), ("--tle", bool(args.tle)))
+                 if on]
+        if given:
+            raise SkyvisError(f"{given[0]} does nothing with --format nmea (its sentences carry no skymask): "
+                              "add --plot DIR to draw it, or leave it out")
     if args.skymask == "off":
         for given, name in ((args.skymask_window is not None, "--skymask-window"),
                             (args.skymask_label_margin is not None, "--skymask-label-margin"),

@@ -25,6 +25,16 @@ MAX_MEDIAN_OFFSET_M = 150.0
 MEDIAN_EPOCHS = 10
 
 
+def _text_lines(f, path):
+    """The lines of a text file; ValueError naming the file for bytes that are not UTF-8 (a log
+    given for its truth)."""
+    try:
+        yield from f
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a simulator truth file (JSON lines): it holds bytes that are not "
+                         "UTF-8 text") from None
+
+
 class SimTruth:
     """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
     for a file that is not one (with the line)."""
@@ -36,7 +46,7 @@ class SimTruth:
         times, ecef, index, masks = [], [], [], []
         seen: dict = {}
         with open(path, encoding="utf-8") as f:
-            for n, line in enumerate(f, 1):
+            for n, line in enumerate(_text_lines(f, path), 1):
                 if not line.strip():
                     continue
                 try:
