@@ -157,7 +157,8 @@ def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
         acc = sm.Accumulator(window_s=args.window)
         sets = {"single epoch": sky(gnss, t_s, lat_deg, lon_deg, mask)}
         for dt_s in np.arange(0.0, args.window, args.step):
-            acc.add(t_s + dt_s, *(sets["single epoch"] if dt_s == 0.0 else sky(gnss, t_s + dt_s, lat_deg, lon_deg, mask)))
+            points = sets["single epoch"] if dt_s == 0.0 else sky(gnss, t_s + dt_s, lat_deg, lon_deg, mask)
+            acc.add(t_s + dt_s, *points)
         sets[accumulated] = acc.points()
         thinned.append(acc.thinned_full + acc.dropped_full)
         if leo is not None:
@@ -256,7 +257,8 @@ def main() -> int:
             print(f"| {name} ({lat_deg:g}°) | {config} | {100 * truths.mean():.0f} ({100 * truths.min():.0f}–"
                   f"{100 * truths.max():.0f}) | "
                   + " | ".join(f"{mean[m][0]:.1f} ({mean[m][1]:+.1f}) / {mean[m][2]:.1f}" for m in METHODS) + " |")
-            differences.append((f"{name} ({lat_deg:g}°)", config, {m: paired(row[m], row["naive"]) for m in METHODS[:-1]}))
+            against = {m: paired(row[m], row["naive"]) for m in METHODS[:-1]}
+            differences.append((f"{name} ({lat_deg:g}°)", config, against))
         if thinned.any():
             notes.append(f"{name}: the accumulator was full at {np.count_nonzero(thinned)} of {len(thinned)} points "
                          f"and kept its boundary bins' bounds (up to {thinned.max()} points thinned at one point)")

@@ -53,8 +53,9 @@ def whole(name: str, value: Any, lo: Optional[int] = None, hi: Optional[int] = N
         raise ValueError(f"{name} must be a whole number, not {_show(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise ValueError(f"{name} must be in {'(-inf' if lo is None else f'[{lo}'}, {'inf)' if hi is None else f'{hi}]'}, "
-                         f"not {_show(value)}")
+        left = "(-inf" if lo is None else f"[{lo}"
+        right = "inf)" if hi is None else f"{hi}]"
+        raise ValueError(f"{name} must be in {left}, {right}, not {_show(value)}")
     return v
 
 
