@@ -162,9 +162,9 @@ def print_table(title: str, locs, results, sm) -> dict:
     print("| **worst location** | | " + " | ".join(f"| {np.max(errs[m]):.1f} | {np.max(dels[m]):.1f}"
                                                   for m in METHODS) + " |")
     if missing:
-        print(f"\nNo estimate at {', '.join(missing)} (in no evaluated epoch a labelled satellite with an elevation "
-              "outside the label margin: the engine labels nothing before its first position); the means are over "
-              "the other locations.")
+        print(f"\nNo estimate at {', '.join(missing)} (no evaluated epoch had a satellite with an elevation and a "
+              "label the skymask takes, one whose classifier score lies outside the label margin; the engine labels "
+              "nothing before its first position); the means are over the other locations.")
     means = {m: (float(np.mean(errs[m])), float(np.mean(dels[m]))) for m in METHODS}
     means["open"] = {w: tuple(np.mean(v, axis=0)) for w, v in opened.items()}
     means["sampled"] = float(np.mean(sampled))

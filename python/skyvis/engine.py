@@ -250,8 +250,8 @@ class Engine:
         if method not in SKYMASK_METHODS:
             raise ValueError(f"skymask must be one of {', '.join(SKYMASK_METHODS)}, not {method!r}")
         for what, given in (("skymask_params", params), ("skymask_accumulate", accumulate)):
-            if given is not None and not (isinstance(given, Mapping) and all(isinstance(k, str) for k in given)):
-                raise TypeError(f"{what} must be a dict of parameter names to values, not "
+            if given and not (isinstance(given, Mapping) and all(isinstance(k, str) for k in given)):
+                raise TypeError(f"{what} must be a dict with parameter names (str) as keys, not "
                                 f"{type(given).__name__} {_args._show(given)}")
         if method == "off" and params:
             raise ValueError("skymask parameters given with skymask off")

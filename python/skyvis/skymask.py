@@ -54,8 +54,8 @@ def _numbers(name: str, values: Any) -> np.ndarray:
     except (TypeError, ValueError):  # ragged nesting
         raise bad from None
     if raw.size and raw.dtype.kind not in "iuf" and not (
-            raw.dtype.kind == "O" and all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
-                                          for v in raw.ravel())):
+            raw.dtype.kind == "O" and not any(v is None or isinstance(v, (str, bytes, bool, np.bool_, complex))
+                                              for v in raw.ravel())):
         raise bad
     try:
         return np.asarray(values, dtype=np.float64).ravel()
@@ -67,12 +67,10 @@ def _points(az_deg: Any, el_deg: Any, los: Any) -> tuple[np.ndarray, np.ndarray,
     az = _numbers("az_deg", az_deg)
     el = _numbers("el_deg", el_deg)
     lo = np.asarray(los).ravel()
-    if lo.dtype.kind not in "biuf" and lo.size:  # 1+0j or "1" is not a label
-        raise TypeError(f"los must be booleans (True = LOS), not {lo.dtype} values")
     if not (az.size == el.size == lo.size):
         raise ValueError(f"az_deg, el_deg and los differ in length ({az.size}, {el.size}, {lo.size})")
     if lo.dtype != bool:
-        if not np.all(np.isin(lo, (0, 1))):
+        if lo.dtype.kind == "c" or not np.all(np.isin(lo, (0, 1))):  # 1+0j is not a label
             raise ValueError("los must be boolean (True = LOS, False = NLOS or not tracked)")
         lo = lo.astype(bool)
     if not np.all(np.isfinite(az)):
@@ -92,11 +90,11 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     out = dict(defaults)
     for key, value in given.items():
         kind = type(defaults[key])
-        if kind is str:
-            if not isinstance(value, str):
-                raise ValueError(f"{method} parameter {key} must be a name, not {value!r}")
-            out[key] = value
+        if kind is str:  # a name (the SVM's read-out)
+            out[key] = _args.text(f"{method} parameter {key}", value)
             continue
+        if isinstance(value, (str, bytes, bool, np.bool_)):  # float() would take "3e-5" and True
+            raise ValueError(f"{method} parameter {key} must be a number, not {value!r}")
         try:  # the core takes the defaults' types (int counts, float angles)
             number = float(value) if kind is int else None
             out[key] = kind(value) if kind is not int else int(number)
@@ -104,9 +102,8 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
             raise ValueError(f"{method} parameter {key} must be a number, not {value!r}") from None
         if kind is int and out[key] != number:  # 2.7 satellites: refused, not truncated
             raise ValueError(f"{method} parameter {key} must be a whole number, not {value!r}")
-        if kind is int and not -2**31 <= out[key] < 2**31:  # a C++ int in the core
-            raise ValueError(f"{method} parameter {key} must be a whole number in [-2147483648, 2147483647], "
-                             f"not {value!r}")
+        if kind is int and method != "accumulator" and not -2**31 <= out[key] < 2**31:  # a C++ int
+            raise ValueError(f"{method} parameters out of range ({key}={value!r})")
     return out
 
 
@@ -177,8 +174,7 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     decision between its LOS anchors at 90° and NLOS anchors at 0°; the baseline's midpoint
     of 0° and 90°). With LOS points but no NLOS point the spline's building outline is its 5°
     default everywhere, and so is its boundary (paper 000: no NLOS, no building outline)."""
-    if not isinstance(info, (bool, np.bool_)):
-        raise TypeError(f"info must be True or False, not {info!r}")
+    info = _args.flag("info", info)
     az, el, lo = _points(az_deg, el_deg, los)
     if az.size > _core.MAX_SKYMASK_POINTS:
         raise ValueError(f"{az.size} points: an estimate takes at most {_core.MAX_SKYMASK_POINTS} (the core's "
@@ -317,10 +313,8 @@ class Accumulator:
 def sky_visibility(mask: Any) -> float:
     """Fraction of the sky above the boundary: Σ (90° − b) / (90°·360°) (paper 000 eq. 8 as
     DESIGN.md corrects it)."""
-    try:
-        m = np.asarray(mask, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise TypeError(f"a skymask is 360 numbers [deg], not {type(mask).__name__}") from None
+    _numbers("skymask", mask)  # TypeError for what is not numbers ("10" included)
+    m = np.asarray(mask, dtype=np.float64)
     if m.shape != (360,):
         raise ValueError(f"a skymask has shape (360,), got {m.shape}")
     if not np.all(np.isfinite(m)):

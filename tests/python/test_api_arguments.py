@@ -115,11 +115,13 @@ def test_estimate_names_the_parameter_out_of_range():
     ((["10"], [1.0], [True]), {}, TypeError, "az_deg"),      # ... and "10" a 10.0
     (([True], [1.0], [True]), {}, TypeError, "az_deg"),
     (([10.0], [[1.0], [2.0, 3.0]], [True]), {}, TypeError, "el_deg"),
-    (([10.0], [1.0], [1 + 0j]), {}, TypeError, "los"),       # not a label
+    (([10.0], [1.0], [1 + 0j]), {}, ValueError, "los"),      # not a label
     (([10.0], [1.0], [True]), dict(info="yes"), TypeError, "info"),
-    (([10.0], [1.0], [True]), dict(method="svm", readout=None), ValueError, "readout"),
+    (([10.0], [1.0], [True]), dict(method="svm", readout=None), TypeError, "readout"),
     (([10.0], [1.0], [True]), dict(min_selected=2**31), ValueError, "min_selected"),
     (([10.0], [1.0], [True]), dict(rectify_iterations=1e20), ValueError, "rectify_iterations"),
+    (([10.0], [1.0], [True]), dict(p="3e-5"), ValueError, "p must be a number"),  # not read as text
+    (([10.0], [1.0], [True]), dict(min_selected=True), ValueError, "min_selected must be a number"),
 ])
 def test_estimate_names_what_it_cannot_take(args, kwargs, error, named):
     with pytest.raises(error, match=named):
@@ -131,6 +133,8 @@ def test_skymask_shapes_and_positions():
         sm.sky_visibility(np.zeros((18, 20)))  # 360 values, but not a skymask
     with pytest.raises(TypeError, match="skymask"):
         sm.sky_visibility(["a"] * 360)
+    with pytest.raises(TypeError, match="skymask"):
+        sm.sky_visibility(["10"] * 360)  # numpy would read the text as numbers
     acc = sm.Accumulator()
     with pytest.raises(ValueError, match="finite"):
         acc.update_position([float("nan"), 0.0, 0.0])

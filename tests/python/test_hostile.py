@@ -280,11 +280,11 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     (["--timeout", "5"], "--timeout applies to a serial port"),
     (["--reconnect-timeout", "99"], "--reconnect-timeout applies to a serial port"),
     (["--mode", "ls", "--weighting", "elevation"], "--mode ls weighs every measurement equally"),
-    (["--format", "nmea", "--skymask", "svm"], "--skymask svm does nothing with --format nmea"),
-    (["--format", "nmea", "--skymask-window", "900"], "--skymask-window does nothing with --format nmea"),
-    (["--format", "nmea", "--skymask-param", "p=1e-6"], "--skymask-param does nothing with --format nmea"),
+    (["--format", "nmea", "--skymask", "svm"], "--skymask svm has no effect on --format nmea"),
+    (["--format", "nmea", "--skymask-window", "900"], "--skymask-window has no effect on --format nmea"),
+    (["--format", "nmea", "--skymask-param", "p=1e-6"], "--skymask-param has no effect on --format nmea"),
     (["--skymask-param", "p=1e-6", "--skymask-param", "p=2e-6"], "--skymask-param p is given twice"),
-    (["--skymask-param", "min_selected=1e20"], "min_selected must be a whole number in"),
+    (["--skymask-param", "min_selected=1e20"], "spline parameters out of range (min_selected=1e+20)"),
     (["--plot", "@DIR@", "--truth", "@LOG@"], "not a simulator truth file (JSON lines): it holds bytes that"),
 ], ids=lambda a: " ".join(a) if isinstance(a, list) else "")
 def test_options_that_would_do_nothing_are_errors(tmp_path, args, message):

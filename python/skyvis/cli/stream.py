@@ -191,7 +191,7 @@ def _skymask_params(specs: list[str]) -> dict:
             if not sep:
                 raise ValueError
             if key in out:
-                raise SkyvisError(f"--skymask-param {key} is given twice ({key}={out[key]!r} and {spec!r})")
+                raise SkyvisError(f"--skymask-param {key} is given twice: give each parameter once")
             out[key] = value.strip() if key in _TEXT_PARAMS else float(value)
         except ValueError:
             raise SkyvisError(f"--skymask-param {spec!r}: expected KEY=NUMBER, e.g. p=1e-6 "
@@ -294,15 +294,24 @@ def _check_output(args: argparse.Namespace) -> None:
             raise SkyvisError(f"-o {args.output} is the input {path}: refusing to overwrite it")
 
 
+def _skymask_options_given(args: argparse.Namespace) -> list[str]:
+    """The skymask options the user gave (an estimator other than off included)."""
+    return [name for name, on in (("--skymask " + str(args.skymask), args.skymask not in (None, "off")),
+                                  ("--skymask-window", args.skymask_window is not None),
+                                  ("--skymask-label-margin", args.skymask_label_margin is not None),
+                                  ("--skymask-param", bool(args.skymask_param)), ("--tle", bool(args.tle)))
+            if on]
+
+
 def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
     """Options that would have no effect with the others given are errors, not ignored."""
-    args.skymask_given = args.skymask not in (None, "off")
+    if args.format == "nmea" and not args.plot:  # NMEA sentences carry no skymask
+        given = _skymask_options_given(args)
+        if given:
+            raise SkyvisError(f"{given[0]} has no effect on --format nmea (its sentences carry no skymask): "
+                              "add --plot DIR to draw it, or leave it out")
     if args.classifier == "none":  # the skymask takes the classifier's labels: without, nothing
-        given = [name for name, on in (("--skymask " + str(args.skymask), args.skymask not in (None, "off")),
-                                       ("--skymask-window", args.skymask_window is not None),
-                                       ("--skymask-label-margin", args.skymask_label_margin is not None),
-                                       ("--skymask-param", bool(args.skymask_param)), ("--tle", bool(args.tle)))
-                 if on]
+        given = _skymask_options_given(args)
         if given:
             raise SkyvisError(f"{given[0]} needs LOS/NLOS labels: not with --classifier none")
         args.skymask = "off"
@@ -313,15 +322,6 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
             raise SkyvisError(f"--cn0-threshold applies to --classifier cn0, not {args.classifier}")
         if args.cn0_threshold_signal:
             raise SkyvisError(f"--cn0-threshold-signal applies to --classifier cn0, not {args.classifier}")
-    if args.format == "nmea" and not args.plot:  # NMEA sentences carry no skymask
-        given = [name for name, on in (("--skymask " + str(args.skymask), args.skymask_given),
-                                       ("--skymask-window", args.skymask_window is not None),
-                                       ("--skymask-label-margin", args.skymask_label_margin is not None),
-                                       ("--skymask-param", bool(args.skymask_param)), ("--tle", bool(args.tle)))
-                 if on]
-        if given:
-            raise SkyvisError(f"{given[0]} does nothing with --format nmea (its sentences carry no skymask): "
-                              "add --plot DIR to draw it, or leave it out")
     if args.skymask == "off":
         for given, name in ((args.skymask_window is not None, "--skymask-window"),
                             (args.skymask_label_margin is not None, "--skymask-label-margin"),

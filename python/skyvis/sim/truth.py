@@ -25,16 +25,6 @@ MAX_MEDIAN_OFFSET_M = 150.0
 MEDIAN_EPOCHS = 10
 
 
-def _text_lines(f, path):
-    """The lines of a text file; ValueError naming the file for bytes that are not UTF-8 (a log
-    given for its truth)."""
-    try:
-        yield from f
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a simulator truth file (JSON lines): it holds bytes that are not "
-                         "UTF-8 text") from None
-
-
 class SimTruth:
     """Times [GPS s], positions (ECEF [m]) and skymasks of a truth file's epochs. ValueError
     for a file that is not one (with the line)."""
@@ -45,29 +35,33 @@ class SimTruth:
         self._offsets: list = []  # horizontal offsets of the first MEDIAN_EPOCHS positions checked [m]
         times, ecef, index, masks = [], [], [], []
         seen: dict = {}
-        with open(path, encoding="utf-8") as f:
-            for n, line in enumerate(_text_lines(f, path), 1):
-                if not line.strip():
-                    continue
-                try:
-                    rec = json.loads(line)
-                    mask = tuple(float(v) for v in rec["skymask"])
-                    if len(mask) != 360 or not all(np.isfinite(mask)):
-                        raise ValueError(f"skymask has {len(mask)} values, not 360 finite ones")
-                    t = float(rec["week"]) * WEEK_S + float(rec["tow"])
-                    xyz = [float(v) for v in rec["ecef"]]
-                    if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
-                        raise ValueError("time or position is not finite")
-                    if not times and rec.get("leo_time_s") is not None:
-                        self.leo_time_s = float(rec["leo_time_s"])
-                except (ValueError, KeyError, TypeError) as exc:
-                    raise ValueError(f"{path}:{n}: not a simulator truth record ({exc})") from None
-                if mask not in seen:  # a static receiver has one mask: keep each once
-                    seen[mask] = len(masks)
-                    masks.append(mask)
-                times.append(t)
-                ecef.append(xyz)
-                index.append(seen[mask])
+        try:
+            with open(path, encoding="utf-8") as f:
+                for n, line in enumerate(f, 1):
+                    if not line.strip():
+                        continue
+                    try:
+                        rec = json.loads(line)
+                        mask = tuple(float(v) for v in rec["skymask"])
+                        if len(mask) != 360 or not all(np.isfinite(mask)):
+                            raise ValueError(f"skymask has {len(mask)} values, not 360 finite ones")
+                        t = float(rec["week"]) * WEEK_S + float(rec["tow"])
+                        xyz = [float(v) for v in rec["ecef"]]
+                        if len(xyz) != 3 or not (np.isfinite(t) and np.all(np.isfinite(xyz))):
+                            raise ValueError("time or position is not finite")
+                        if not times and rec.get("leo_time_s") is not None:
+                            self.leo_time_s = float(rec["leo_time_s"])
+                    except (ValueError, KeyError, TypeError) as exc:
+                        raise ValueError(f"{path}:{n}: not a simulator truth record ({exc})") from None
+                    if mask not in seen:  # a static receiver has one mask: keep each once
+                        seen[mask] = len(masks)
+                        masks.append(mask)
+                    times.append(t)
+                    ecef.append(xyz)
+                    index.append(seen[mask])
+        except UnicodeDecodeError:  # a log given for its truth
+            raise ValueError(f"{path}: not a simulator truth file (JSON lines): it holds bytes that are not "
+                             "UTF-8 text") from None
         if not times:
             raise ValueError(f"{path}: empty truth file")
         self.times_s = np.asarray(times)
