@@ -15,7 +15,6 @@ the SVM's σ rule and read-out).
 """
 from __future__ import annotations
 
-import numbers
 from typing import Any
 
 import numpy as np
