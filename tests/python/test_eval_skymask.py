@@ -120,6 +120,20 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
         assert w_every <= w_capped + 0.05
 
 
+def test_classification_tables_count_the_labels_they_score(canyon):
+    """Table 4 replays the log through the engine: its accuracy per location is the share of
+    the engine's labels that match the truth, and says how many labels that is."""
+    out, _ = canyon
+    r = run_tool("--scenario", ROOT / "scenarios" / "deep_canyon.toml", "--sim", out, "--runs", "0", "--every", "100",
+                 "--tle", "--gnss-tle")
+    assert r.returncode == 0, r.stderr
+    heads = [line for line in r.stdout.splitlines() if line.startswith("### 4.")]
+    assert len(heads) == 2  # C/N0 and SVM labels
+    for head in heads:
+        share, count = re.search(r"deep (\d+\.\d) % of (\d+)", head).groups()
+        assert 50.0 <= float(share) <= 100.0 and int(count) >= 20  # 3 epochs of ~23 satellites
+
+
 def test_label_interval_on_a_hand_made_sky():
     sys.path.insert(0, str(ROOT / "tools"))
     import eval_skymask
