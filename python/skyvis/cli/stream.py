@@ -22,6 +22,7 @@ from skyvis.cli.progress import Progress
 from skyvis.engine import CLASSIFIERS, MODES, SKYMASK_METHODS, WEIGHTINGS, Engine, systems_mask
 from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
+from skyvis.plot import SYSTEM_LETTERS
 from skyvis.replay import is_rinex_obs, replay
 from skyvis.serial_source import DEFAULT_BAUDRATE, DEFAULT_RECONNECT_S, open_serial
 from skyvis.sim.truth import MEDIAN_EPOCHS
@@ -405,7 +406,7 @@ def _warn_damaged_inputs(engine: Engine, args: argparse.Namespace) -> None:
         sys.stderr.write(f"{PROG}: warning: {path}: damaged input skipped ({what}{where})\n")
 
 
-_SYSTEM_LETTERS = {"G": "GPS", "R": "GLONASS", "E": "Galileo", "C": "BeiDou", "J": "QZSS"}
+_SYSTEM_NAMES = {letter: name for name, letter in SYSTEM_LETTERS.items()}  # --systems letter → name
 
 
 def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: bool, measured_systems) -> None:
@@ -430,7 +431,7 @@ def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: b
     if any(counts.values()):  # systems measured that no ephemeris serves (none at all: said below)
         from skyvis import _core
 
-        selected = {_SYSTEM_LETTERS[c] for c in (args.systems or "GRECJ").upper() if c in _SYSTEM_LETTERS}
+        selected = {_SYSTEM_NAMES[c] for c in (args.systems or "GRECJ").upper() if c in _SYSTEM_NAMES}
         names = {_core.gnss_name(g) for g in measured_systems}
         for name in sorted(n for n in names & selected if counts.get(n, 1) == 0):
             sys.stderr.write(f"{PROG}: warning: {name} measurements but no {name} ephemeris in "

@@ -26,6 +26,8 @@ import numpy as np
 
 from skyvis.engine import Engine
 from skyvis.geodesy import geodetic_to_ecef
+from skyvis.plot import SYSTEM_LETTERS
+from skyvis.rinex_obs import GNSS_ID  # UBX gnssId of each RINEX system letter
 from skyvis.sim.scenario import Point, Scenario, ScenarioError
 from skyvis.sim.signal_model import (BLOCKED, LOS, NLOS, NOT_TRACKED, MultipathProcess, ReflectionCache,
                                      Walls, cn0_los, code_sigma, multipath_sigma, reflection)
@@ -393,9 +395,7 @@ def write_tle_navigation(scenario: Scenario, out_dir: Path) -> Path:
     return path
 
 
-#: UBX gnssId of each RINEX system letter.
-_GNSS_ID = {"G": 0, "E": 2, "C": 3, "J": 5, "R": 6}
-_SYSTEM_NAME = {"G": "GPS", "E": "Galileo", "C": "BeiDou", "J": "QZSS", "R": "GLONASS"}
+_SYSTEM_NAME = {letter: name for name, letter in SYSTEM_LETTERS.items()}  # RINEX system letter → name
 
 
 def systems_without_ephemeris(scenario: Scenario, source: EphemerisSource, t0: float, rx_ecef) -> list[str]:
@@ -403,7 +403,7 @@ def systems_without_ephemeris(scenario: Scenario, source: EphemerisSource, t0: f
     source.advance(t0)
     pred = source.engine.predict_satellites(int(t0 // WEEK_S), t0 % WEEK_S, rx_ecef, scenario.systems)
     have = {int(g) for g in pred["gnss_id"]}
-    return [_SYSTEM_NAME[c] for c in scenario.systems if _GNSS_ID[c] not in have]
+    return [_SYSTEM_NAME[c] for c in scenario.systems if GNSS_ID[c] not in have]
 
 
 def run(scenario: Scenario, out_dir: Path, progress: Optional[Callable[[str, int, int], None]] = None,
