@@ -80,6 +80,7 @@ void bind_skymask(py::module_& m) {
         d["inconsistent_after"] = info.inconsistent_after;
         d["dense"] = info.dense;
         d["window_coverage"] = info.window_coverage;
+        d["directions"] = info.directions;
         d["middle_gap_deg"] = info.middle_gap_deg;
         d["large_gap_deg"] = info.large_gap_deg;
         return py::make_tuple(out, d);
@@ -105,6 +106,7 @@ void bind_skymask(py::module_& m) {
         d["nlos"] = info.nlos;
         d["anchors"] = info.anchors;
         d["sigma_deg"] = info.sigma_deg;
+        d["directions"] = info.directions;
         d["support_vectors"] = info.support_vectors;
         d["iterations"] = info.iterations;
         d["converged"] = info.converged;

@@ -2,7 +2,9 @@
 /// @brief Skymask helpers; see skymask/skymask.hpp.
 #include "skyvis/skymask/skymask.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace skyvis::skymask {
 
@@ -40,6 +42,23 @@ float sky_visibility(const float* mask) {
   double sum = 0.0;
   for (std::size_t i = 0; i < kSkymaskBins; ++i) sum += 90.0 - static_cast<double>(mask[i]);
   return static_cast<float>(sum / (90.0 * static_cast<double>(kSkymaskBins)));
+}
+
+std::size_t distinct_directions(const SkyPoint* points, std::size_t n) {
+  constexpr std::size_t kAz = static_cast<std::size_t>(360.0f / kDirectionCellDeg);
+  constexpr std::size_t kEl = static_cast<std::size_t>(90.0f / kDirectionCellDeg);
+  std::uint32_t seen[(kAz * kEl + 31) / 32] = {};  // one bit a cell: 162 bytes of stack
+  std::size_t distinct = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Normalised points: az in [0, 360), el in [0, 90]; 90° joins the top row.
+    const std::size_t a = std::min(kAz - 1, static_cast<std::size_t>(points[i].azimuth_deg / kDirectionCellDeg));
+    const std::size_t e = std::min(kEl - 1, static_cast<std::size_t>(points[i].elevation_deg / kDirectionCellDeg));
+    const std::size_t cell = a * kEl + e;
+    const std::uint32_t bit = std::uint32_t{1} << (cell % 32);
+    distinct += (seen[cell / 32] & bit) == 0;
+    seen[cell / 32] |= bit;
+  }
+  return distinct;
 }
 
 void naive_boundary(const SkyPoint* points, std::size_t n, float window_deg, float* out) {

@@ -188,9 +188,9 @@ float SplineEstimator::window_coverage(const SkyPoint* points, std::size_t n, fl
   return static_cast<float>(covered) / static_cast<float>(windows);
 }
 
-SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t n, float coverage) {
+SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t directions, float coverage) {
   SplineParams p = params;
-  const bool dense = params.dense_points > 0 && n >= static_cast<std::size_t>(params.dense_points);
+  const bool dense = params.dense_points > 0 && directions >= static_cast<std::size_t>(params.dense_points);
   if (!dense && params.gap_reference_coverage > 0.0f && coverage > params.gap_reference_coverage) {
     const float scale = std::max(0.5f, params.gap_reference_coverage / coverage);
     p.middle_gap_deg = params.middle_gap_deg * scale;
@@ -219,9 +219,11 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   SplineInfo info;
   if (out == nullptr || !params_valid(given) || !points_normalised(points, n)) return Status::InvalidArgument;
   info.window_coverage = window_coverage(points, n, given.window_deg);
-  const SplineParams params = effective_params(given, n, info.window_coverage);
+  const std::size_t directions = distinct_directions(points, n);
+  const SplineParams params = effective_params(given, directions, info.window_coverage);
   if (!params_valid(params)) return Status::InvalidArgument;
-  info.dense = given.dense_points > 0 && n >= static_cast<std::size_t>(given.dense_points);
+  info.directions = static_cast<std::uint16_t>(std::min<std::size_t>(directions, 65535));
+  info.dense = given.dense_points > 0 && directions >= static_cast<std::size_t>(given.dense_points);
   info.middle_gap_deg = params.middle_gap_deg;
   info.large_gap_deg = params.large_gap_deg;
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices

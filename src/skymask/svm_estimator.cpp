@@ -2,6 +2,7 @@
 /// @brief Paper 001 SVM skymask estimator; see skymask/svm_estimator.hpp.
 #include "skyvis/skymask/svm_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace skyvis::skymask {
@@ -81,11 +82,14 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
   SvmSkymaskInfo info;
   if (out == nullptr || !params_valid(params)) return Status::InvalidArgument;
   if (!points_normalised(points, n)) return Status::InvalidArgument;
-  const float n_points = static_cast<float>(n > 0 ? n : 1);
-  const float anchor_step = params.anchor_step_deg > 0.0f ? params.anchor_step_deg : (n < 150 ? 15.0f : 30.0f);
+  // The point-count rules count distinct directions: tracks repeat theirs (skymask.hpp).
+  const std::size_t directions = distinct_directions(points, n);
+  info.directions = static_cast<std::uint16_t>(std::min<std::size_t>(directions, 65535));
+  const float anchor_step =
+      params.anchor_step_deg > 0.0f ? params.anchor_step_deg : (directions < 150 ? 15.0f : 30.0f);
   float sigma_deg = params.sigma_deg;
   if (!(sigma_deg > 0.0f)) {
-    sigma_deg = 20.0f * std::cbrt(40.0f / n_points);
+    sigma_deg = 20.0f * std::cbrt(40.0f / static_cast<float>(directions > 0 ? directions : 1));
     sigma_deg = sigma_deg < 12.0f ? 12.0f : (sigma_deg > 20.0f ? 20.0f : sigma_deg);
   }
   const std::size_t anchors = static_cast<std::size_t>(std::ceil(360.0f / anchor_step));

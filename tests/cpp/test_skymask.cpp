@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// @brief The skymask's point normalisation in C++ (Python wraps azimuths itself, so its tests
-///        never reach this code): circular azimuth, clamped and refused elevations, and an
-///        estimate that does not depend on how many turns an azimuth was given with.
+///        never reach this code): circular azimuth, clamped and refused elevations, an estimate
+///        that does not depend on how many turns an azimuth was given with, and the distinct
+///        directions the point-count rules count.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 
 using skyvis::Status;
 using skyvis::kSkymaskBins;
+using skyvis::skymask::distinct_directions;
 using skyvis::skymask::normalise_points;
 using skyvis::skymask::SkyPoint;
 using skyvis::skymask::SplineEstimator;
@@ -39,6 +41,26 @@ TEST_CASE("normalise_points_wraps_azimuth_and_checks_elevation") {
     CHECK(normalise_points(&bad, 1, &o, 1) == Status::InvalidArgument);
   }
   CHECK(normalise_points(in, 6, out, 5) == Status::CapacityExceeded);
+}
+
+TEST_CASE("distinct_directions_counts_occupied_5_degree_cells") {
+  // Two points in one cell are one direction; the cell edges are 5° apart from 0° in both
+  // azimuth and elevation; 90° elevation and 359.9° azimuth fall in the last row and column.
+  const SkyPoint pts[] = {{10.1f, 20.1f, true},  {14.9f, 24.9f, false}, {15.0f, 24.9f, true},
+                          {14.9f, 25.0f, true},  {359.9f, 90.0f, false}, {359.9f, 85.0f, true},
+                          {0.0f, 0.0f, false}};
+  CHECK(distinct_directions(pts, 0) == 0);
+  CHECK(distinct_directions(pts, 2) == 1);
+  CHECK(distinct_directions(pts, 4) == 3);
+  CHECK(distinct_directions(pts, 6) == 4);
+  CHECK(distinct_directions(pts, 7) == 5);
+  // 72 × 18 cells: one point at each centre is one direction each.
+  static SkyPoint grid[72 * 18];
+  std::size_t n = 0;
+  for (int a = 0; a < 72; ++a)
+    for (int e = 0; e < 18; ++e)
+      grid[n++] = {static_cast<float>(a) * 5.0f + 2.5f, static_cast<float>(e) * 5.0f + 2.5f, e > 8};
+  CHECK(distinct_directions(grid, n) == 72 * 18);
 }
 
 TEST_CASE("an_estimate_does_not_depend_on_the_turns_an_azimuth_was_given_with") {

@@ -72,6 +72,26 @@ def test_svm_estimate_follows_the_skyline():
     assert np.corrcoef(est, SKYLINE)[0, 1] > 0.6
 
 
+def test_svm_adapts_to_distinct_directions_not_points():
+    """σ = clamp(20°·(40/N)^⅓, 12°, 20°) and the anchor step (15° below 150, 30° from 150) count
+    distinct 5° cells: 300 points on 30 short tracks (ten each within one cell, as accumulated
+    epochs repeat a satellite's direction) are 30 directions; 300 points in 300 cells are 300."""
+    rng = np.random.default_rng(4)
+    cell_az, cell_el = rng.choice(72, 30, replace=False) * 5.0, rng.choice(np.arange(2, 16), 30) * 5.0
+    track_az = np.repeat(cell_az, 10) + np.tile(np.linspace(0.5, 4.5, 10), 30)
+    track_el = np.repeat(cell_el, 10) + np.tile(np.linspace(0.5, 4.5, 10), 30)
+    _, info = sm.estimate(track_az, track_el, track_el > 40, method="svm", info=True)
+    assert info["directions"] == 30
+    assert info["sigma_deg"] == pytest.approx(20.0) and info["anchors"] == 2 * 24
+    cells = rng.choice(72 * 18, 300, replace=False)
+    az, el = (cells // 18) * 5.0 + 2.5, (cells % 18) * 5.0 + 2.5
+    _, info = sm.estimate(az, el, el > 40, method="svm", info=True)
+    assert info["directions"] == 300
+    assert info["sigma_deg"] == pytest.approx(12.0) and info["anchors"] == 2 * 12
+    assert sm.estimate(az, el, el > 40, method="spline", info=True)[1]["dense"]
+    assert not sm.estimate(track_az, track_el, track_el > 40, method="spline", info=True)[1]["dense"]
+
+
 def test_spline_outlines_are_envelopes_of_their_bounds():
     """A flat 30° skyline bracketed every 10° by LOS at 33° and NLOS at 27°, except one window
     whose only LOS is at 80° and one whose only NLOS is at 2°: bounds that say little. The
@@ -111,19 +131,26 @@ def test_spline_envelope_drops_the_loosest_bounds_first():
 
 def test_spline_gap_limits_scale_with_the_window_coverage():
     """Table 2's 60° / 120° while at most 40 % of the 36 10° windows hold a point, narrower by
-    0.4 / share above, at most halved; the paper's again for the dense (GNSS + LEO) parameters.
-    Many points in few windows (accumulated tracks) leave the limits alone."""
-    def one_point_per_window(windows, per_window=1):
+    0.4 / share above, at most halved; the paper's again for the dense (GNSS + LEO) parameters,
+    which count distinct directions (5° cells), not points. Many points in few windows or few
+    cells (accumulated tracks) leave the limits alone / stay single-epoch."""
+    def one_point_per_window(windows, per_window=1, spread_el=False):
         az = np.repeat(np.arange(windows) * 10.0 + 5.0, per_window) + np.tile(np.linspace(-4, 4, per_window), windows)
-        el = np.tile([20.0, 60.0], az.size)[: az.size]
+        el = (np.tile(np.linspace(7.5, 82.5, per_window), windows) if spread_el
+              else np.tile([20.0, 60.0], az.size)[: az.size])
         return az, el, el > 40
 
-    for windows, per_window, middle in ((10, 1, 60.0), (14, 1, 60.0), (18, 1, 48.0), (24, 1, 36.0),
-                                        (36, 1, 30.0), (14, 10, 60.0), (36, 6, 60.0)):
-        mask, info = sm.estimate(*one_point_per_window(windows, per_window), method="spline", info=True)
+    for windows, per_window, spread, middle in ((10, 1, False, 60.0), (14, 1, False, 60.0), (18, 1, False, 48.0),
+                                                (24, 1, False, 36.0), (36, 1, False, 30.0), (14, 10, False, 60.0),
+                                                (36, 6, False, 30.0), (36, 6, True, 60.0)):
+        az, el, los = one_point_per_window(windows, per_window, spread)
+        mask, info = sm.estimate(az, el, los, method="spline", info=True)
+        cells = len(set(zip((az // 5).astype(int), np.minimum(el // 5, 17).astype(int))))
+        assert info["directions"] == cells
         assert info["window_coverage"] == pytest.approx(windows / 36)
         assert info["middle_gap_deg"] == pytest.approx(middle) and info["large_gap_deg"] == pytest.approx(2 * middle)
-        assert info["dense"] == (windows * per_window >= 200)
+        assert info["dense"] == (cells >= 180)
+    assert info["dense"]  # the last set: 216 points in 216 cells
     _, info = sm.estimate(*one_point_per_window(36), method="spline", gap_reference_coverage=0, info=True)
     assert info["middle_gap_deg"] == 60.0
     with pytest.raises(ValueError, match="spline"):

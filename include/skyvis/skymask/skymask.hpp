@@ -35,6 +35,16 @@ float sky_visibility(const float* mask);
 /// and the lowest LOS elevation within ±window_deg (no NLOS: 0°; no LOS: 90°).
 void naive_boundary(const SkyPoint* points, std::size_t n, float window_deg, float* out);
 
+/// Side [deg] of the sky cells distinct_directions counts.
+constexpr float kDirectionCellDeg = 5.0f;
+
+/// Distinct sky directions among normalised points: the occupied cells of a kDirectionCellDeg
+/// azimuth × elevation grid. The estimators' point-count rules (the spline's dense switch, the
+/// SVM's σ and anchor step) count these, not points: 15 minutes of accumulated tracks repeat
+/// each satellite's direction (~290 points in ~130 cells of five systems), while GNSS + 200 LEO
+/// points spread over ~240 (DESIGN.md, Skymask). A single epoch has about one cell per point.
+std::size_t distinct_directions(const SkyPoint* points, std::size_t n);
+
 /// Circular distance between two azimuths [deg], in [0, 180].
 float azimuth_distance_deg(float a, float b);
 

@@ -77,14 +77,17 @@ struct SplineParams {
   /// training sites.
   int envelope_passes = 3;
 
-  /// Dense point sets (GNSS + LEO): from `dense_points` points on (0: never) the dense_* values
-  /// replace window_deg, p, scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations.
-  /// LEO points are mostly low and NLOS, so the highest NLOS per window lies far below the
-  /// boundary; eq. 6's ratio then favours the (nearly unbiased) sky outline, and a stiffer,
-  /// longer rectification pulls the rest into place. Chosen on the training sites (DESIGN.md):
-  /// GNSS+LEO 9.5 pp / 12.1° → 4.1 pp / 9.3° there. 200, above the ~180 points 15 minutes of
-  /// GNSS tracks leave in the accumulator (where these values are worse), below GNSS + 200 LEO.
-  int dense_points = 200;
+  /// Dense point sets (GNSS + LEO): from `dense_points` distinct directions on
+  /// (distinct_directions, 5° cells; 0: never) the dense_* values replace window_deg, p,
+  /// scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations. LEO points are mostly
+  /// low and NLOS, so the highest NLOS per window lies far below the boundary; eq. 6's ratio
+  /// then favours the (nearly unbiased) sky outline, and a stiffer, longer rectification pulls
+  /// the rest into place. Chosen on the training sites (DESIGN.md): GNSS+LEO 9.5 pp / 12.1° →
+  /// 4.1 pp / 9.3° there. Directions, not points: 15 minutes of five-system tracks leave
+  /// ~250–300 points in the accumulator but at most ~160 directions, and the LEO-side reasons
+  /// do not hold for them; GNSS + 200 LEO points give ~240 directions, the accumulated LEO
+  /// store ~200–280. 180 lies between.
+  int dense_points = 180;
   float dense_window_deg = 5.0f;
   double dense_p = 1e-4;
   float dense_scene_weight = 0.0f;
@@ -105,6 +108,7 @@ struct SplineInfo {
   std::uint16_t inconsistent_after = 0;                ///< satellites still on the wrong side
   bool dense = false;                                  ///< the dense_* parameters were used
   float window_coverage = 0;                           ///< share of azimuth windows with a point
+  std::uint16_t directions = 0;                        ///< distinct directions (the dense switch counts them)
   float middle_gap_deg = 0, large_gap_deg = 0;        ///< Table 2's limits used (gap_reference_coverage)
 };
 
@@ -123,9 +127,9 @@ class SplineEstimator {
   /// The parameter ranges estimate() accepts, for any point count (its dense_* values included).
   static bool valid(const SplineParams& params);
 
-  /// The parameters an estimate of n points runs with: the dense_* values from dense_points,
-  /// Table 2's limits scaled by the share of azimuth windows holding a point (coverage).
-  static SplineParams effective_params(const SplineParams& params, std::size_t n, float coverage);
+  /// The parameters an estimate runs with: the dense_* values from dense_points distinct
+  /// directions, Table 2's limits scaled by the share of azimuth windows holding a point (coverage).
+  static SplineParams effective_params(const SplineParams& params, std::size_t directions, float coverage);
   /// The share of window_deg azimuth windows holding at least one of the points.
   static float window_coverage(const SkyPoint* points, std::size_t n, float window_deg);
 

@@ -39,14 +39,15 @@ enum class SvmReadout : std::uint8_t {
 };
 
 struct SvmSkymaskParams {
-  /// RBF σ of eq. 5 [deg]. The paper sets it heuristically; 0 (default) adapts it to the point
-  /// count N: σ = clamp(20°·(40/N)^⅓, 12°, 20°) — 20° for GNSS (~20–40 points; 10° is too local,
-  /// the decision flattens between satellites), 12° with ~200 LEO points. Chosen on the
-  /// training sites (DESIGN.md). A σ given must be at least kMinSvmSigmaDeg.
+  /// RBF σ of eq. 5 [deg]. The paper sets it heuristically; 0 (default) adapts it to the number
+  /// N of distinct directions (distinct_directions; a single epoch's point count):
+  /// σ = clamp(20°·(40/N)^⅓, 12°, 20°) — 20° for GNSS (~20–40 points; 10° is too local, the
+  /// decision flattens between satellites), 12° with ~200 LEO points. Chosen on the training
+  /// sites (DESIGN.md). A σ given must be at least kMinSvmSigmaDeg.
   float sigma_deg = 0.0f;
   float C = 10.0f;                ///< soft-margin C (large: close to eq. 6's hard margin)
   /// Hypothesised LOS (90°) / NLOS (0°) points every … of azimuth; 0 (default): 15° below 150
-  /// points, 30° from 150 (dense LEO skies need fewer bounds; training sites).
+  /// distinct directions, 30° from 150 (dense LEO skies need fewer bounds; training sites).
   float anchor_step_deg = 0.0f;
   float p_min = 0.7f;             ///< eq. 11 candidate threshold (paper: 0.7), PBand read-out only
   /// Crossing by default: on the training sites the p band of eq. 10 leans to the flat LOS side
@@ -57,6 +58,7 @@ struct SvmSkymaskParams {
 struct SvmSkymaskInfo {
   std::uint16_t los = 0, nlos = 0, anchors = 0;
   float sigma_deg = 0;  ///< σ used (the adapted one when the parameter is 0)
+  std::uint16_t directions = 0;  ///< distinct directions (σ and the anchor step adapt to them)
   std::uint16_t support_vectors = 0;
   int iterations = 0;
   bool converged = false;
