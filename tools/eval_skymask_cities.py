@@ -3,7 +3,7 @@
 parameters never saw (issue 6: "the estimators will also be judged at points, cities and times
 you have not seen"). tools/eval_skymask.py holds the acceptance tables on the Shibuya model.
 
-    python tools/eval_skymask_cities.py                 # 100 street points per city
+    python tools/eval_skymask_cities.py                 # 100 street points per city (and Shibuya)
     python tools/eval_skymask_cities.py --points 20 --city blocks --lat 60
 
 Three city kinds, each a 5 × 5 grid of solid rectangular blocks (no courtyards), every block
@@ -13,6 +13,10 @@ its own height wall to wall (drawn from --seed):
   towers  high-rise grid: 50–80 m (x) × 120–220 m (y) blocks, 15–30 m streets, lot heights
           log-normal around 60 m, 10–250 m (Manhattan, Hong Kong);
   suburb  low-rise: 10–18 m lots of 5–10 m, 30 % of lots empty, 14–22 m streets.
+And, for reference, the acceptance's own city at points and times it was never judged at:
+  shibuya random outdoor points of the Shibuya model (as tools/make_validation_scenario.py draws
+          them: at least 25 m from the training sites and the ten evaluation points, at least
+          5 % sky), at random times of day as the generated cities.
 Street points on the inner streets (not the ring road around the grid), in the middle 60 % of
 the city, 1.5 m above the ground and at least 1.5 m from the kerb; true skymask by the
 simulator's exact ray tracing (skyvis.sim.city). Sky: every GPS, GLONASS, Galileo, BeiDou and QZSS
@@ -57,6 +61,10 @@ CITY_KINDS = {
                    street_m=lambda r: r.uniform(14, 22), lot_m=lambda r: r.uniform(10, 18),
                    height_m=lambda r: 0.0 if r.random() < 0.3 else r.uniform(5, 10)),
 }
+#: The acceptance's own city as a reference row: random outdoor points of the Shibuya model (as
+#: tools/make_validation_scenario.py draws them: outside buildings, at least 25 m from the training
+#: sites and the ten evaluation points, at least 5 % sky), at random times like the others.
+MODEL_CITY = "shibuya"
 BLOCKS_PER_SIDE = 5
 KERB_M = 1.5          # nearest a point comes to a street's edge
 ANTENNA_M = 1.5       # above the ground
@@ -119,6 +127,25 @@ def street_points(city, streets, extent, rng, n: int):
     return out
 
 
+def model_points(rng, n: int):
+    """(n outdoor points (east, north, true skymask) of the Shibuya model, (lat, lon) of its
+    reference [deg]), drawn by tools/make_validation_scenario.py's rule."""
+    import importlib.util
+
+    from skyvis.sim.city import City
+
+    spec = importlib.util.spec_from_file_location("make_validation_scenario",
+                                                  Path(__file__).with_name("make_validation_scenario.py"))
+    validation = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(validation)
+    city = City.from_geopackage((ROOT / "scenarios" / validation.GPKG).resolve())
+    out = []
+    for lat, lon, _ in validation.draw(city, n, rng):
+        east, north = city.to_enu(lat, lon)
+        out.append((east, north, city.skymask_enu(east, north, ANTENNA_M)))
+    return out, tuple(float(v) for v in city.to_geodetic(0.0, 0.0))
+
+
 def sky(constellation, t_gps_s: float, lat_deg: float, lon_deg: float, mask, n_max=None):
     """(az, el, los) of the constellation's satellites above the horizon at a GPS time [s],
     visibility against the true skymask; at most n_max spread over the sky."""
@@ -141,16 +168,19 @@ def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
     from skyvis import _core
     from skyvis.sim.city import sky_visibility
 
-    kind = CITY_KINDS[name]
     rng = np.random.default_rng(args.seed)
-    city, streets, extent = grid_city(kind, rng)
-    lat_deg = kind["lat_deg"] if args.lat is None else args.lat
-    lon_deg = kind["lon_deg"]
+    if name == MODEL_CITY:
+        points, (lat_deg, lon_deg) = model_points(rng, args.points)
+    else:
+        kind = CITY_KINDS[name]
+        city, streets, extent = grid_city(kind, rng)
+        points, lat_deg, lon_deg = street_points(city, streets, extent, rng, args.points), kind["lat_deg"], kind["lon_deg"]
+    lat_deg = lat_deg if args.lat is None else args.lat
     accumulated = f"accumulated {args.window:.0f} s"
     configs = ["single epoch", accumulated] + (["+ LEO, single epoch"] if leo is not None else [])
     rows = {c: {m: [] for m in METHODS} for c in configs}
     truths, thinned = [], []
-    for _, _, mask in street_points(city, streets, extent, rng, args.points):
+    for _, _, mask in points:
         true_vis = sky_visibility(mask)
         truths.append(true_vis)
         t_s = t0_s + rng.uniform(-12.0, 12.0) * 3600.0
@@ -192,7 +222,8 @@ def fail(message: str) -> int:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--city", nargs="+", choices=tuple(CITY_KINDS), default=list(CITY_KINDS))
+    ap.add_argument("--city", nargs="+", choices=tuple(CITY_KINDS) + (MODEL_CITY,),
+                    default=list(CITY_KINDS) + [MODEL_CITY])
     ap.add_argument("--points", type=int, default=100, help="street points per city (default 100)")
     ap.add_argument("--seed", type=int, default=7, help="draws the cities, points and times (default 7)")
     ap.add_argument("--lat", type=float, help="the sky's latitude [deg] instead of each city's own")

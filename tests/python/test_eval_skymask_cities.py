@@ -119,6 +119,33 @@ def test_table_matches_a_recomputation():
     assert float(spline_cell[1].split("±")[0]) == pytest.approx(d[:, 2].mean(), abs=0.051)
 
 
+def test_shibuya_reference_points_are_new_outdoor_points():
+    """The Shibuya rows' points: outdoors, with at least 5 % of sky, more than 25 m from every
+    training site and evaluation point (their coordinates read here from the scenarios), each
+    with the model's skymask at 1.5 m; the sky is the one over Shibuya (35.66° N, 139.70° E)."""
+    mod = tool_module()
+    from skyvis.sim import scenario
+    from skyvis.sim.city import City, sky_visibility
+
+    points, (lat_deg, lon_deg) = mod.model_points(np.random.default_rng(3), 8)
+    assert lat_deg == pytest.approx(35.66, abs=0.01) and lon_deg == pytest.approx(139.70, abs=0.01)
+    city = City.from_geopackage(SHARED / "buildings" / "shibuya_plateau" / "phase2_geometry_buildings.gpkg")
+    seen = np.array([city.to_enu(p.lat_deg, p.lon_deg)
+                     for name in ("classifier_train_a.toml", "classifier_train_b.toml", "shibuya10.toml")
+                     for p in scenario.load(ROOT / "scenarios" / name).points])
+    assert len(points) == 8 and len(seen) == 52
+    for east, north, mask in points:
+        city.check_outside(east, north, city.ground_height_m(east, north) + 1.5)
+        assert np.min(np.hypot(seen[:, 0] - east, seen[:, 1] - north)) > 25.0
+        assert sky_visibility(mask) >= 0.05
+        np.testing.assert_allclose(mask, city.skymask_enu(east, north, 1.5))
+    r = subprocess.run([sys.executable, str(TOOL), "--city", "shibuya", "--points", "2", "--window", "60"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert [line.split("|")[2].strip() for line in r.stdout.splitlines() if line.startswith("| shibuya (35.")] \
+        == ["single epoch", "accumulated 60 s"] * 2  # the table, then the differences
+
+
 @pytest.mark.parametrize("args", [["--points", "0"], ["--gnss-tle", "/nonexistent.txt"], ["--window", "inf"],
                                   ["--step", "1e-12"], ["--step", "1000"], ["--tle-max", "1000"],
                                   ["--tle", "/dev/null"], ["--tle-time", "2025-03-01T00:00:00Z"],
