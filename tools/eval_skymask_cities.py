@@ -170,17 +170,18 @@ def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
 
     rng = np.random.default_rng(args.seed)
     if name == MODEL_CITY:
-        points, (lat_deg, lon_deg) = model_points(rng, args.points)
+        places, (lat_deg, lon_deg) = model_points(rng, args.points)
     else:
         kind = CITY_KINDS[name]
         city, streets, extent = grid_city(kind, rng)
-        points, lat_deg, lon_deg = street_points(city, streets, extent, rng, args.points), kind["lat_deg"], kind["lon_deg"]
+        places = street_points(city, streets, extent, rng, args.points)
+        lat_deg, lon_deg = kind["lat_deg"], kind["lon_deg"]
     lat_deg = lat_deg if args.lat is None else args.lat
     accumulated = f"accumulated {args.window:.0f} s"
     configs = ["single epoch", accumulated] + (["+ LEO, single epoch"] if leo is not None else [])
     rows = {c: {m: [] for m in METHODS} for c in configs}
     truths, thinned = [], []
-    for _, _, mask in points:
+    for _, _, mask in places:
         true_vis = sky_visibility(mask)
         truths.append(true_vis)
         t_s = t0_s + rng.uniform(-12.0, 12.0) * 3600.0
@@ -224,7 +225,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--city", nargs="+", choices=tuple(CITY_KINDS) + (MODEL_CITY,),
                     default=list(CITY_KINDS) + [MODEL_CITY])
-    ap.add_argument("--points", type=int, default=100, help="street points per city (default 100)")
+    ap.add_argument("--points", type=int, default=100,
+                    help="points per city: street points, or Shibuya's outdoor points (default 100)")
     ap.add_argument("--seed", type=int, default=7, help="draws the cities, points and times (default 7)")
     ap.add_argument("--lat", type=float, help="the sky's latitude [deg] instead of each city's own")
     ap.add_argument("--window", type=float, default=900.0, help="accumulation window [s] (default 900)")

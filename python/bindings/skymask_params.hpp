@@ -32,7 +32,7 @@ inline skymask::SplineParams spline_params(const py::dict& d) {
   p.adjusted_weight = d["adjusted_weight"].cast<float>();
   p.rectify_iterations = d["rectify_iterations"].cast<int>();
   p.envelope_passes = d["envelope_passes"].cast<int>();
-  p.dense_points = d["dense_points"].cast<int>();
+  p.dense_directions = d["dense_directions"].cast<int>();
   p.dense_window_deg = d["dense_window_deg"].cast<float>();
   p.dense_p = d["dense_p"].cast<double>();
   p.dense_scene_weight = d["dense_scene_weight"].cast<float>();

@@ -28,8 +28,8 @@ SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, lar
                        gap_reference_coverage=0.4,
                        sky_default_deg=85.0, no_sky_deg=90.0, building_default_deg=5.0, k=100.0, p=1e-5, scene_weight=1.0,
                        ele_bias_deg=3.0, adjusted_weight=3.0, rectify_iterations=5, envelope_passes=3,
-                       # From dense_points distinct directions on (GNSS + LEO), these replace the values above.
-                       dense_points=180, dense_window_deg=5.0, dense_p=1e-4, dense_scene_weight=0.0,
+                       # From dense_directions distinct directions on (GNSS + LEO), these replace the values above.
+                       dense_directions=180, dense_window_deg=5.0, dense_p=1e-4, dense_scene_weight=0.0,
                        dense_ele_bias_deg=6.0, dense_adjusted_weight=10.0, dense_rectify_iterations=50)
 #: Paper 001 parameters (skymask/svm_estimator.hpp).
 #: sigma_deg 0: adapted to the N distinct directions (5° cells) of the points, clamp(20°·(40/N)^⅓,
@@ -106,7 +106,7 @@ def _params(defaults: dict, given: dict, method: str) -> dict:
     return out
 
 
-#: The spline parameters that the dense_* values replace from dense_points distinct directions on.
+#: The spline parameters that the dense_* values replace from dense_directions distinct directions on.
 DENSE_REPLACED = ("window_deg", "p", "scene_weight", "ele_bias_deg", "adjusted_weight", "rectify_iterations")
 
 

@@ -37,7 +37,7 @@ bool params_valid(const SplineParams& p) {
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
          p.no_sky_deg >= 0.0f && p.no_sky_deg <= 90.0f && p.building_default_deg >= 0.0f &&
          p.building_default_deg <= 90.0f && p.k > 0.0f && p.p >= 1e-12 && p.p < 1.0 && p.ele_bias_deg >= 0.0f &&
-         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_points >= 0 &&
+         p.adjusted_weight > 0.0f && p.scene_weight >= 0.0f && p.rectify_iterations >= 0 && p.dense_directions >= 0 &&
          p.rectify_iterations <= 100 && p.gap_reference_coverage >= 0.0f && p.gap_reference_coverage <= 1.0f &&
          p.envelope_passes >= 0 && p.envelope_passes <= 100;
 }
@@ -190,7 +190,7 @@ float SplineEstimator::window_coverage(const SkyPoint* points, std::size_t n, fl
 
 SplineParams SplineEstimator::effective_params(const SplineParams& params, std::size_t directions, float coverage) {
   SplineParams p = params;
-  const bool dense = params.dense_points > 0 && directions >= static_cast<std::size_t>(params.dense_points);
+  const bool dense = params.dense_directions > 0 && directions >= static_cast<std::size_t>(params.dense_directions);
   if (!dense && params.gap_reference_coverage > 0.0f && coverage > params.gap_reference_coverage) {
     const float scale = std::max(0.5f, params.gap_reference_coverage / coverage);
     p.middle_gap_deg = params.middle_gap_deg * scale;
@@ -209,7 +209,7 @@ SplineParams SplineEstimator::effective_params(const SplineParams& params, std::
 
 bool SplineEstimator::valid(const SplineParams& params) {
   // The parameters as given and as dense point sets and full coverage turn them.
-  const std::size_t dense = params.dense_points > 0 ? static_cast<std::size_t>(params.dense_points) : 0;
+  const std::size_t dense = params.dense_directions > 0 ? static_cast<std::size_t>(params.dense_directions) : 0;
   return params_valid(params) && params_valid(effective_params(params, 0, 1.0f)) &&
          (dense == 0 || params_valid(effective_params(params, dense, 1.0f)));
 }
@@ -223,7 +223,7 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
   const SplineParams params = effective_params(given, directions, info.window_coverage);
   if (!params_valid(params)) return Status::InvalidArgument;
   info.directions = static_cast<std::uint16_t>(std::min<std::size_t>(directions, 65535));
-  info.dense = given.dense_points > 0 && directions >= static_cast<std::size_t>(given.dense_points);
+  info.dense = given.dense_directions > 0 && directions >= static_cast<std::size_t>(given.dense_directions);
   info.middle_gap_deg = params.middle_gap_deg;
   info.large_gap_deg = params.large_gap_deg;
   if (n > 65535) return Status::CapacityExceeded;  // selected_ holds 16-bit indices

@@ -241,7 +241,7 @@ TEST_CASE("the_engine_refuses_reentry_and_says_what_it_refused") {
   wrong.spline.window_deg = 0.0f;
   CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
   wrong = skyvis::skymask::SkymaskConfig{};
-  wrong.spline.dense_p = 2.0;  // only used from dense_points points on: refused all the same
+  wrong.spline.dense_p = 2.0;  // only used from dense_directions directions on: refused all the same
   CHECK(refused->set_skymask_config(wrong) == skyvis::Status::InvalidArgument);
   wrong = skyvis::skymask::SkymaskConfig{};
   wrong.svm.C = 0.0f;

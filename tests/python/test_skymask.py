@@ -90,6 +90,15 @@ def test_svm_adapts_to_distinct_directions_not_points():
     assert info["sigma_deg"] == pytest.approx(12.0) and info["anchors"] == 2 * 12
     assert sm.estimate(az, el, el > 40, method="spline", info=True)[1]["dense"]
     assert not sm.estimate(track_az, track_el, track_el > 40, method="spline", info=True)[1]["dense"]
+    # Between the clamps and at the thresholds: σ = 20°·(40/N)^⅓ (15.9° at 80); anchors every 15°
+    # up to 149, every 30° from 150; the spline's dense values from 180.
+    for n, anchors, dense in ((80, 48, False), (149, 48, False), (150, 24, False), (179, 24, False), (180, 24, True)):
+        a, e = (cells[:n] // 18) * 5.0 + 2.5, (cells[:n] % 18) * 5.0 + 2.5
+        a, e = np.r_[a, a[:40] + 1.0], np.r_[e, e[:40] + 1.0]  # 40 cells twice: n directions, n + 40 points
+        _, info = sm.estimate(a, e, e > 40, method="svm", info=True)
+        assert info["directions"] == n and info["anchors"] == anchors
+        assert info["sigma_deg"] == pytest.approx(20.0 * (40 / n) ** (1 / 3), rel=1e-5)
+        assert sm.estimate(a, e, e > 40, method="spline", info=True)[1]["dense"] == dense
 
 
 def test_spline_outlines_are_envelopes_of_their_bounds():
@@ -264,8 +273,8 @@ def test_parameters_are_refused_rather_than_bent():
 
 
 def test_a_given_spline_parameter_holds_for_dense_point_sets():
-    # From dense_points points on the dense_* values replace window_deg, p, … — but not one the
-    # caller set: p given alone changes a 250-point estimate as it changes a 40-point one.
+    # From dense_directions distinct directions on the dense_* values replace window_deg, p, … — but
+    # not one the caller set: p given alone changes a 250-point estimate as it changes a 40-point one.
     rng = np.random.default_rng(4)
     az, el = rng.uniform(0, 360, 250), np.degrees(np.arcsin(rng.uniform(0, 1, 250)))
     los = el > np.interp(az, AZ, SKYLINE, period=360)
@@ -275,7 +284,7 @@ def test_a_given_spline_parameter_holds_for_dense_point_sets():
     np.testing.assert_array_equal(stiff, sm.estimate(az, el, los, p=1e-2, dense_p=1e-2))
     np.testing.assert_array_equal(base, sm.estimate(az, el, los, p=1e-2, dense_p=sm.SPLINE_DEFAULTS["dense_p"]))
     assert set(sm.DENSE_REPLACED) == {k[len("dense_"):] for k in sm.SPLINE_DEFAULTS
-                                      if k.startswith("dense_") and k != "dense_points"}
+                                      if k.startswith("dense_") and k != "dense_directions"}
 
 
 def test_sky_visibility_definition():

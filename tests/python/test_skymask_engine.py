@@ -150,7 +150,7 @@ def test_svm_and_off_and_parameters():
         Engine(skymask="svm", skymask_params=dict(anchor_step_deg=2))
     with pytest.raises(ValueError):  # 360 / 1e-30 anchors: refused, not cast to a size
         Engine(skymask="svm", skymask_params=dict(anchor_step_deg=1e-30))
-    Engine(skymask_params=dict(dense_points=0, dense_p=2.0))  # dense values unused: accepted
+    Engine(skymask_params=dict(dense_directions=0, dense_p=2.0))  # dense values unused: accepted
     with pytest.raises(ValueError, match="skymask must be one of"):
         Engine(skymask="cnn")
 

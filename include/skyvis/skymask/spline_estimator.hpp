@@ -77,7 +77,7 @@ struct SplineParams {
   /// training sites.
   int envelope_passes = 3;
 
-  /// Dense point sets (GNSS + LEO): from `dense_points` distinct directions on
+  /// Dense point sets (GNSS + LEO): from `dense_directions` distinct directions on
   /// (distinct_directions, 5° cells; 0: never) the dense_* values replace window_deg, p,
   /// scene_weight, ele_bias_deg, adjusted_weight and rectify_iterations. LEO points are mostly
   /// low and NLOS, so the highest NLOS per window lies far below the boundary; eq. 6's ratio
@@ -87,7 +87,7 @@ struct SplineParams {
   /// ~250–300 points in the accumulator but at most ~160 directions, and the LEO-side reasons
   /// do not hold for them; GNSS + 200 LEO points give ~240 directions, the accumulated LEO
   /// store ~200–280. 180 lies between.
-  int dense_points = 180;
+  int dense_directions = 180;
   float dense_window_deg = 5.0f;
   double dense_p = 1e-4;
   float dense_scene_weight = 0.0f;
@@ -127,7 +127,7 @@ class SplineEstimator {
   /// The parameter ranges estimate() accepts, for any point count (its dense_* values included).
   static bool valid(const SplineParams& params);
 
-  /// The parameters an estimate runs with: the dense_* values from dense_points distinct
+  /// The parameters an estimate runs with: the dense_* values from dense_directions distinct
   /// directions, Table 2's limits scaled by the share of azimuth windows holding a point (coverage).
   static SplineParams effective_params(const SplineParams& params, std::size_t directions, float coverage);
   /// The share of window_deg azimuth windows holding at least one of the points.
