@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The skymask estimators in generated cities unlike Shibuya: a check at places the estimators'
-parameters never saw (issue 6: "the estimators will also be judged at points, cities and times
-you have not seen"). tools/eval_skymask.py holds the acceptance tables on the Shibuya model.
+"""The skymask estimators in generated cities unlike Shibuya, and at random Shibuya points: a
+check at places the estimators' parameters never saw (issue 6: "the estimators will also be
+judged at points, cities and times you have not seen"). tools/eval_skymask.py holds the
+acceptance tables on the Shibuya model.
 
     python tools/eval_skymask_cities.py                 # 100 street points per city (and Shibuya)
     python tools/eval_skymask_cities.py --points 20 --city blocks --lat 60
@@ -164,7 +165,7 @@ def sky(constellation, t_gps_s: float, lat_deg: float, lon_deg: float, mask, n_m
 def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
     """({configuration: {method: per point (|vis err| pp, signed vis err pp, |Δel| °)}}, true
     visibilities, the sky's latitude [deg], points the accumulator thinned per point) over
-    --points street points of one generated city."""
+    --points points of one city (generated, or the Shibuya model)."""
     from skyvis import _core
     from skyvis.sim.city import sky_visibility
 
