@@ -130,7 +130,7 @@ def street_points(city, streets, extent, rng, n: int):
 
 def model_points(rng, n: int):
     """(n outdoor points (east, north, true skymask) of the Shibuya model, (lat, lon) of its
-    reference [deg]), drawn by tools/make_validation_scenario.py's rule."""
+    reference [deg]), drawn by tools/make_validation_scenario.py's rule (its masks at 1.5 m)."""
     import importlib.util
 
     from skyvis.sim.city import City
@@ -140,11 +140,7 @@ def model_points(rng, n: int):
     validation = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(validation)
     city = City.from_geopackage((ROOT / "scenarios" / validation.GPKG).resolve())
-    out = []
-    for lat, lon, _ in validation.draw(city, n, rng):
-        east, north = city.to_enu(lat, lon)
-        out.append((east, north, city.skymask_enu(east, north, ANTENNA_M)))
-    return out, tuple(float(v) for v in city.to_geodetic(0.0, 0.0))
+    return validation.outdoor_points(city, n, rng), tuple(float(v) for v in city.to_geodetic(0.0, 0.0))
 
 
 def sky(constellation, t_gps_s: float, lat_deg: float, lon_deg: float, mask, n_max=None):

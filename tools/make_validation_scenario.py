@@ -27,6 +27,7 @@ EPHEMERIS = ("../../shared/data/rinex/hk_tst_2019_urban_drive/hksc1180.19n",
 
 SEEN = ("classifier_train_a.toml", "shibuya10.toml")  # training sites, evaluation points
 MIN_DISTANCE_M = 25.0
+ANTENNA_M = 1.5  # above the ground, as the scenario's points
 
 
 def seen_points_enu(city) -> np.ndarray:
@@ -36,7 +37,9 @@ def seen_points_enu(city) -> np.ndarray:
     return np.array([city.to_enu(p.lat_deg, p.lon_deg) for p in pts], dtype=float)
 
 
-def draw(city, n: int, rng) -> list:
+def outdoor_points(city, n: int, rng) -> list:
+    """n random (east, north, skymask) of the model's middle 80 %: outside buildings, with at
+    least 5 % of sky, more than MIN_DISTANCE_M from every training site and evaluation point."""
     from skyvis.sim.city import sky_visibility
 
     seen = seen_points_enu(city)
@@ -49,14 +52,20 @@ def draw(city, n: int, rng) -> list:
         if np.min(np.hypot(seen[:, 0] - e, seen[:, 1] - nm)) <= MIN_DISTANCE_M:
             continue
         try:
-            mask = city.skymask_enu(e, nm, 1.5)
+            mask = city.skymask_enu(e, nm, ANTENNA_M)
         except ValueError:  # inside a building
             continue
-        vis = sky_visibility(mask)
-        if vis >= 0.05:
-            lat, lon = city.to_geodetic(e, nm)
-            points.append((float(lat), float(lon), vis))
+        if sky_visibility(mask) >= 0.05:
+            points.append((float(e), float(nm), mask))
     return points
+
+
+def draw(city, n: int, rng) -> list:
+    """outdoor_points as (lat, lon, sky visibility), for the scenario file."""
+    from skyvis.sim.city import sky_visibility
+
+    return [(*(float(v) for v in city.to_geodetic(e, nm)), sky_visibility(mask))
+            for e, nm, mask in outdoor_points(city, n, rng)]
 
 
 def main() -> int:
@@ -98,7 +107,7 @@ def main() -> int:
     ]
     for k, (lat, lon, vis) in enumerate(points, 1):
         lines += ["", "[[points]]", f'name = "R{k:02d}"  # true sky visibility {vis * 100:.1f} %',
-                  f"lat = {lat!r}", f"lon = {lon!r}", "height_above_ground_m = 1.5"]
+                  f"lat = {lat!r}", f"lon = {lon!r}", f"height_above_ground_m = {ANTENNA_M}"]
     Path(args.output).write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"{args.output}: {len(points)} points, sky visibility "
           f"{min(p[2] for p in points) * 100:.0f}–{max(p[2] for p in points) * 100:.0f} %")
