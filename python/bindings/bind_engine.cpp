@@ -221,6 +221,7 @@ py::dict epoch_dict(const EpochResult& e) {
   info["uncertain_labels"] = sk.uncertain_labels;
   info["dropped_points"] = sk.dropped_points;
   info["sky_default"] = sk.sky_default;
+  info["inconsistent_points"] = sk.inconsistent_points;
   info["window_reset"] = sk.window_reset;
   d["skymask_info"] = info;
   d["sky_view"] = e.sky_view != nullptr ? py::object(to_array(e.sky_view->svs.data(), e.sky_view->svs.size()))

@@ -80,7 +80,8 @@ class EpochResult:
     labelled satellite); ``skymask_info`` says what it rests on: ``points`` (``los_points`` of
     them LOS; side-input ``side_points`` new this epoch), ``uncertain_labels`` left out by the
     label margin, ``dropped_points`` pushed out of the full store this epoch, ``sky_default`` (spline: too few LOS satellites for a sky outline, so the
-    boundary leans on its 90° default), ``window_reset`` (the accumulation window started anew),
+    boundary leans on its 90° default), ``inconsistent_points`` (of the points, LOS below the
+    estimated boundary or NLOS above it), ``window_reset`` (the accumulation window started anew),
     ``method`` and ``status``. ``sats["in_skymask"]`` marks the satellites taken.
     """
 

@@ -141,6 +141,7 @@ def epoch_record(epoch: EpochResult) -> dict:
         "skymask_uncertain": int(epoch.skymask_info["uncertain_labels"]),
         "skymask_dropped": int(epoch.skymask_info["dropped_points"]),
         "skymask_sky_default": bool(epoch.skymask_info["sky_default"]),
+        "skymask_inconsistent": int(epoch.skymask_info["inconsistent_points"]),
         "skymask_window_reset": bool(epoch.skymask_info["window_reset"]),
         "sats": satellite_records(epoch),
         "meas": measurement_records(epoch),
@@ -236,6 +237,8 @@ class SummaryWriter:
         self.fixes: list[tuple] = []
         self.visibility: list[float] = []
         self.sky_defaults = 0  # estimates on the spline's no-sky default (too few LOS satellites)
+        self.skymask_points = 0  # points under the estimates, and those on their boundary's wrong side
+        self.skymask_inconsistent = 0
         self.skymask_method = "off"
 
     def write(self, epoch: EpochResult) -> None:
@@ -244,6 +247,8 @@ class SummaryWriter:
         if epoch.sky_visibility is not None:
             self.visibility.append(epoch.sky_visibility)
             self.sky_defaults += bool(epoch.skymask_info["sky_default"])
+            self.skymask_points += int(epoch.skymask_info["points"])
+            self.skymask_inconsistent += int(epoch.skymask_info["inconsistent_points"])
         self.first = self.first or epoch
         self.last = epoch
         self.meas_counts.append(len(epoch.meas))
@@ -281,6 +286,11 @@ class SummaryWriter:
                 if self.sky_defaults:
                     w(f", {self.sky_defaults} of them with too few LOS satellites for a sky outline (90° default)")
                 w("\n")
+                # What the estimates contradict of their own labels: a few points where the
+                # boundary is smoothed past them; most of one kind when a parameter flattens it.
+                w(f"skymask points on the wrong side of their boundary (LOS below, NLOS above): "
+                  f"{100 * self.skymask_inconsistent / max(self.skymask_points, 1):.1f} % of "
+                  f"{self.skymask_points} over those epochs\n")
             w("signals (measurements):\n")
             for (gnss, sig), count in sorted(self.signals.items()):
                 w(f"  {gnss:8s} {sig:7s} {count:8d}\n")

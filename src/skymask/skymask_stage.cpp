@@ -102,6 +102,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   if (st != Status::Ok) return;
   out.valid = true;
   out.sky_visibility = sky_visibility(out.mask_deg);
+  out.inconsistent_points = static_cast<std::uint16_t>(inconsistent_points(acc_.points(), acc_.size(), out.mask_deg));
 }
 
 }  // namespace skyvis::skymask

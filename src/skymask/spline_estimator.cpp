@@ -18,20 +18,6 @@ float outline_weight(bool sky, float el, float k) {
   return k * std::sqrt(sky ? 1.0f - f : f);
 }
 
-/// Linear interpolation at azimuth az [deg] of 1° grid values value(j) (element j at azimuth j+1°).
-template <class Value>
-float grid_at(const Value& value, float az) {
-  double u = std::fmod(static_cast<double>(az) - 1.0, 360.0);
-  if (u < 0.0) u += 360.0;
-  const std::size_t j0 = static_cast<std::size_t>(u) % kSkymaskBins, j1 = (j0 + 1) % kSkymaskBins;
-  const float t = static_cast<float>(u - std::floor(u));
-  return (1.0f - t) * value(j0) + t * value(j1);
-}
-
-float boundary_at(const float* mask, float az) {
-  return grid_at([mask](std::size_t j) { return mask[j]; }, az);
-}
-
 bool params_valid(const SplineParams& p) {
   return p.window_deg >= 1.0f && p.window_deg <= 180.0f && p.min_selected >= 1 && p.middle_gap_deg > 0.0f &&
          p.large_gap_deg >= p.middle_gap_deg && p.sky_default_deg >= 0.0f && p.sky_default_deg <= 90.0f &&
@@ -130,7 +116,7 @@ std::size_t SplineEstimator::drop_loosest_bounds(const PeriodicSpline& spline, c
     for (std::size_t i = 0; i < n_selected; ++i) {
       if (!fitted_[i] || (n_weighted == 1 && weighted(i))) continue;
       const SkyPoint& p = points[selected_[i]];
-      const float v = grid_at(outline_value, p.azimuth_deg);
+      const float v = interpolate_bins(outline_value, p.azimuth_deg);
       const float excess = sky ? p.elevation_deg - v : v - p.elevation_deg;
       if (excess > most) {
         most = excess;
@@ -260,7 +246,7 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
     std::size_t inconsistent = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const SkyPoint& p = points[i];
-      const float b = boundary_at(out, p.azimuth_deg);
+      const float b = mask_at(out, p.azimuth_deg);
       if (p.los ? p.elevation_deg >= b : p.elevation_deg <= b) continue;
       ++inconsistent;
       spline.add(p.azimuth_deg,
@@ -273,13 +259,7 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
     for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = clamp_el(out[i]);
     info.rectify_passes = static_cast<std::uint8_t>(pass + 1);
   }
-  std::size_t still = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const SkyPoint& p = points[i];
-    const float b = boundary_at(out, p.azimuth_deg);
-    still += p.los ? p.elevation_deg < b : p.elevation_deg > b;
-  }
-  info.inconsistent_after = static_cast<std::uint16_t>(still);
+  info.inconsistent_after = static_cast<std::uint16_t>(inconsistent_points(points, n, out));
   if (info_out != nullptr) *info_out = info;
   return Status::Ok;
 }

@@ -158,6 +158,7 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
     }
     out[col] = params.readout == SvmReadout::PBand ? p_band_boundary(score_, params.p_min) : crossing_boundary(score_);
   }
+  info.inconsistent_after = static_cast<std::uint16_t>(std::min<std::size_t>(inconsistent_points(points, n, out), 65535));
   if (info_out != nullptr) *info_out = info;
   return Status::Ok;
 }

@@ -2,7 +2,7 @@
 /// @brief The skymask's point normalisation in C++ (Python wraps azimuths itself, so its tests
 ///        never reach this code): circular azimuth, clamped and refused elevations, an estimate
 ///        that does not depend on how many turns an azimuth was given with, and the distinct
-///        directions the point-count rules count.
+///        directions the point-count rules count, and the count of points a mask contradicts.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -15,6 +15,8 @@
 using skyvis::Status;
 using skyvis::kSkymaskBins;
 using skyvis::skymask::distinct_directions;
+using skyvis::skymask::inconsistent_points;
+using skyvis::skymask::mask_at;
 using skyvis::skymask::normalise_points;
 using skyvis::skymask::SkyPoint;
 using skyvis::skymask::SplineEstimator;
@@ -61,6 +63,32 @@ TEST_CASE("distinct_directions_counts_occupied_5_degree_cells") {
     for (int e = 0; e < 18; ++e)
       grid[n++] = {static_cast<float>(a) * 5.0f + 2.5f, static_cast<float>(e) * 5.0f + 2.5f, e > 8};
   CHECK(distinct_directions(grid, n) == 72 * 18);
+}
+
+TEST_CASE("inconsistent_points_counts_los_below_and_nlos_above_the_interpolated_boundary") {
+  // A ramp 0° at azimuth 1° (bin 0) … 359° at 360° (bin 359) over 360 bins, scaled by 0.25:
+  // b(az) = 0.25·(az − 1) between 1° and 360°, and from 360° back to 1° (0°) it falls linearly.
+  float mask[kSkymaskBins];
+  for (std::size_t j = 0; j < kSkymaskBins; ++j) mask[j] = 0.25f * static_cast<float>(j);
+  CHECK(mask_at(mask, 41.0f) == doctest::Approx(10.0f));
+  CHECK(mask_at(mask, 41.5f) == doctest::Approx(10.125f));
+  CHECK(mask_at(mask, 0.5f) == doctest::Approx(0.5f * 89.75f));  // between 360° (89.75°) and 1° (0°)
+  CHECK(mask_at(mask, 360.5f) == doctest::Approx(mask_at(mask, 0.5f)));
+  const SkyPoint pts[] = {
+      {41.0f, 10.0f, true},    // on the boundary: consistent either way
+      {41.0f, 10.0f, false},
+      {41.0f, 9.9f, true},     // LOS below: wrong
+      {41.0f, 10.1f, false},   // NLOS above: wrong
+      {41.0f, 10.1f, true},    // LOS above, NLOS below: right
+      {41.0f, 9.9f, false},
+      {0.5f, 44.0f, true},     // across the wrap, the boundary is ~44.9°: wrong
+      {0.5f, 44.0f, false},
+  };
+  CHECK(inconsistent_points(pts, 0, mask) == 0);
+  CHECK(inconsistent_points(pts, 2, mask) == 0);
+  CHECK(inconsistent_points(pts, 4, mask) == 2);
+  CHECK(inconsistent_points(pts, 6, mask) == 2);
+  CHECK(inconsistent_points(pts, 8, mask) == 3);
 }
 
 TEST_CASE("an_estimate_does_not_depend_on_the_turns_an_azimuth_was_given_with") {

@@ -222,6 +222,26 @@ def test_degenerate_inputs_give_defined_results(method):
         assert np.all(all_los[[9, 99, 199, 299, 349]] <= np.array([20, 30, 40, 50, 60]) + 1.0)
 
 
+def wrong_side(az, el, los, mask):
+    """Points on the wrong side of a mask, counted here (numpy's periodic interpolation), and
+    how many lie so near it (1e-3°) that float and double may disagree."""
+    b = np.interp(np.mod(az, 360), AZ, mask, period=360)
+    wrong = np.where(los, el < b, el > b)
+    return int(np.sum(wrong)), int(np.sum(np.abs(el - b) < 1e-3))
+
+
+@pytest.mark.parametrize("method, params", [("spline", {}), ("svm", {}), ("svm", {"C": 0.05})])
+def test_info_counts_the_points_the_boundary_contradicts(method, params):
+    # A sampled skyline with a tenth of the labels flipped: no boundary satisfies them all.
+    az, el, los = sampled_sky(80, 5)
+    flip = np.random.default_rng(6).random(az.size) < 0.1
+    los = los ^ flip
+    mask, info = sm.estimate(az, el, los, method=method, info=True, **params)
+    wrong, near = wrong_side(az, el, los, mask)
+    assert abs(info["inconsistent_after"] - wrong) <= near
+    assert wrong > 0
+
+
 def test_spline_defaults_without_information():
     mask, info = sm.estimate([], [], [], method="spline", info=True)
     assert np.all(mask == 90.0)  # no LOS point: no evidence of sky (no_sky_deg)

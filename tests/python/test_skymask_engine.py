@@ -37,6 +37,7 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
     _, eps = epochs()
     with_mask = [e for e in eps if e.skymask is not None]
     assert len(with_mask) > 50
+    contradicted = 0
     for e in with_mask:
         az, el, los = labelled_points(e)
         assert e.skymask_info["epoch_points"] == len(az) and e.skymask_info["method"] == "spline"
@@ -53,6 +54,12 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
         _, info = sm.estimate(az, el, los, method="spline", info=True)
         assert e.skymask_info["sky_default"] == info["sky_default"]
         assert not e.skymask_info["window_reset"]  # no window
+        # The points the estimate contradicts, counted here against the epoch's own mask.
+        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
+        wrong, near = np.where(los, el < b, el > b), np.abs(el - b) < 1e-3
+        assert abs(e.skymask_info["inconsistent_points"] - int(np.sum(wrong))) <= int(np.sum(near)), e.tow
+        contradicted += int(np.sum(wrong))
+    assert contradicted > 0  # the spline smooths past a few of its satellites on this log
     assert {e.skymask_info["sky_default"] for e in with_mask} == {True, False}  # the log has both
     # Epochs without a labelled satellite (ephemerides not yet decoded) have none.
     for e in eps:
@@ -249,6 +256,8 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
                    and s["el"] >= 0 and abs(s["cn0"] - 35.0) < 5.0)
         assert rec["skymask_uncertain"] == near, rec["tow"]
     assert sum(rec["skymask_uncertain"] for rec in records) > 100
+    # The engine's count of the points each estimate contradicts (checked in the tests above).
+    assert all(0 <= rec["skymask_inconsistent"] <= rec["skymask_points"] for rec in records)
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
                 ["--truth", tmp_path / "missing.jsonl", "--plot", tmp_path / "plots"],
                 ["--skymask-label-margin", "-2"],
@@ -350,6 +359,15 @@ def test_cli_summary_reports_the_sky_visibility():
     assert f"mean {100 * sum(vis) / len(vis):.1f} %" in line and f"over {len(vis)} epochs" in line, line
     defaults = sum(e.skymask_info["sky_default"] for e in eps)
     assert defaults > 0 and f", {defaults} of them with too few LOS satellites" in line, line
+    # The share of the estimates' points on their boundary's wrong side, recounted from the masks.
+    points = wrong = 0
+    for e in eps:
+        az, el, los = labelled_points(e)
+        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
+        points += len(az)
+        wrong += int(np.sum(np.where(los, el < b, el > b)))
+    line = next(s for s in r.stdout.splitlines() if s.startswith("skymask points on the wrong side"))
+    assert wrong > 0 and line.endswith(f": {100 * wrong / points:.1f} % of {points} over those epochs"), line
 
 
 def test_skymask_capacity_overflow_is_counted_and_reported():

@@ -4,6 +4,7 @@
 ///        every estimator is compared with.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -44,6 +45,27 @@ constexpr float kDirectionCellDeg = 5.0f;
 /// each satellite's direction (~290 points in ~130 cells of five systems), while GNSS + 200 LEO
 /// points spread over ~240 (DESIGN.md, Skymask). A single epoch has about one cell per point.
 std::size_t distinct_directions(const SkyPoint* points, std::size_t n);
+
+/// Linear interpolation at azimuth az_deg (any value, wrapped) of values on the skymask's 1°
+/// grid, value(j) at azimuth j+1° (a mask, or a spline's nodes without copying them out).
+template <class Value>
+float interpolate_bins(const Value& value, float az_deg) {
+  double u = std::fmod(static_cast<double>(az_deg) - 1.0, 360.0);
+  if (u < 0.0) u += 360.0;
+  const std::size_t j0 = static_cast<std::size_t>(u) % kSkymaskBins, j1 = (j0 + 1) % kSkymaskBins;
+  const float t = static_cast<float>(u - std::floor(u));
+  return (1.0f - t) * value(j0) + t * value(j1);
+}
+
+/// The boundary of mask[kSkymaskBins] at azimuth az_deg, interpolated linearly between bins.
+inline float mask_at(const float* mask, float az_deg) {
+  return interpolate_bins([mask](std::size_t j) { return mask[j]; }, az_deg);
+}
+
+/// Points on the wrong side of a mask (paper 000 eq. 7's inconsistent satellites): LOS below
+/// the boundary, NLOS above it (on it is either side). How far an estimate contradicts the
+/// labels it was made from: every estimator's info and the engine's epochs report it.
+std::size_t inconsistent_points(const SkyPoint* points, std::size_t n, const float* mask);
 
 /// Circular distance between two azimuths [deg], in [0, 180].
 float azimuth_distance_deg(float a, float b);

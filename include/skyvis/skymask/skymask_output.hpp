@@ -32,6 +32,9 @@ struct SkymaskOutput {
   /// no-information default (paper 000: the skyline cannot be estimated, 90°) and the boundary
   /// rests on the building outline and that default alone.
   bool sky_default = false;
+  /// Of the points, those on the wrong side of the estimated boundary (inconsistent_points: LOS
+  /// below it, NLOS above): what the estimate contradicts of its own evidence.
+  std::uint16_t inconsistent_points = 0;
   /// The accumulation window started anew this epoch (the receiver moved, the receiver clock
   /// was reset, or time went back); never set without a window.
   bool window_reset = false;
