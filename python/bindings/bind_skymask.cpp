@@ -110,7 +110,7 @@ void bind_skymask(py::module_& m) {
         d["support_vectors"] = info.support_vectors;
         d["iterations"] = info.iterations;
         d["converged"] = info.converged;
-        d["inconsistent_after"] = info.inconsistent_after;
+        d["inconsistent_points"] = info.inconsistent_points;
         return py::make_tuple(out, d);
       },
       py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));

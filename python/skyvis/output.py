@@ -237,7 +237,8 @@ class SummaryWriter:
         self.fixes: list[tuple] = []
         self.visibility: list[float] = []
         self.sky_defaults = 0  # estimates on the spline's no-sky default (too few LOS satellites)
-        self.skymask_points = 0  # points under the estimates, and those on their boundary's wrong side
+        self.skymask_points = 0  # points under each estimate (a windowed point once per epoch), and
+        # those on their boundary's wrong side
         self.skymask_inconsistent = 0
         self.skymask_method = "off"
 
@@ -290,7 +291,7 @@ class SummaryWriter:
                 # boundary is smoothed past them; most of one kind when a parameter flattens it.
                 w(f"skymask points on the wrong side of their boundary (LOS below, NLOS above): "
                   f"{100 * self.skymask_inconsistent / max(self.skymask_points, 1):.1f} % of "
-                  f"{self.skymask_points} over those epochs\n")
+                  f"{self.skymask_points} point-epochs\n")
             w("signals (measurements):\n")
             for (gnss, sig), count in sorted(self.signals.items()):
                 w(f"  {gnss:8s} {sig:7s} {count:8d}\n")

@@ -80,10 +80,7 @@ void naive_boundary(const SkyPoint* points, std::size_t n, float window_deg, flo
 
 std::size_t inconsistent_points(const SkyPoint* points, std::size_t n, const float* mask) {
   std::size_t wrong = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float b = mask_at(mask, points[i].azimuth_deg);
-    wrong += points[i].los ? points[i].elevation_deg < b : points[i].elevation_deg > b;
-  }
+  for (std::size_t i = 0; i < n; ++i) wrong += on_wrong_side(points[i], mask_at(mask, points[i].azimuth_deg));
   return wrong;
 }
 

@@ -37,6 +37,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   out.method = config_.method;
   out.status = Status::Ok;
   out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = out.dropped_points = 0;
+  out.inconsistent_points = 0;
   out.sky_default = out.window_reset = false;
   // Until an estimate fills them: NaN, never the previous epoch's sky.
   out.sky_visibility = std::numeric_limits<float>::quiet_NaN();
@@ -95,14 +96,16 @@ void SkymaskStage::process(EpochResult& epoch) {
     SplineInfo info;
     st = spline_.estimate(acc_.points(), acc_.size(), config_.spline, out.mask_deg, &info);
     out.sky_default = info.sky_default;
+    out.inconsistent_points = info.inconsistent_after;
   } else if (config_.method == Method::Svm && svm_ != nullptr) {
-    st = svm_->estimate(acc_.points(), acc_.size(), config_.svm, out.mask_deg);
+    SvmSkymaskInfo info;
+    st = svm_->estimate(acc_.points(), acc_.size(), config_.svm, out.mask_deg, &info);
+    out.inconsistent_points = info.inconsistent_points;
   }
   out.status = st;
   if (st != Status::Ok) return;
   out.valid = true;
   out.sky_visibility = sky_visibility(out.mask_deg);
-  out.inconsistent_points = static_cast<std::uint16_t>(inconsistent_points(acc_.points(), acc_.size(), out.mask_deg));
 }
 
 }  // namespace skyvis::skymask

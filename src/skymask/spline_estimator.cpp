@@ -246,8 +246,7 @@ Status SplineEstimator::estimate(const SkyPoint* points, std::size_t n, const Sp
     std::size_t inconsistent = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const SkyPoint& p = points[i];
-      const float b = mask_at(out, p.azimuth_deg);
-      if (p.los ? p.elevation_deg >= b : p.elevation_deg <= b) continue;
+      if (!on_wrong_side(p, mask_at(out, p.azimuth_deg))) continue;
       ++inconsistent;
       spline.add(p.azimuth_deg,
                   clamp_el(p.los ? p.elevation_deg - params.ele_bias_deg : p.elevation_deg + params.ele_bias_deg),

@@ -158,7 +158,8 @@ Status SvmEstimator::estimate(const SkyPoint* points, std::size_t n, const SvmSk
     }
     out[col] = params.readout == SvmReadout::PBand ? p_band_boundary(score_, params.p_min) : crossing_boundary(score_);
   }
-  info.inconsistent_after = static_cast<std::uint16_t>(std::min<std::size_t>(inconsistent_points(points, n, out), 65535));
+  // n ≤ kMaxSvmPoints, which no static_assert keeps below 65536: clamped as the other counts.
+  info.inconsistent_points = static_cast<std::uint16_t>(std::min<std::size_t>(inconsistent_points(points, n, out), 65535));
   if (info_out != nullptr) *info_out = info;
   return Status::Ok;
 }

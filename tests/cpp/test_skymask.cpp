@@ -66,8 +66,7 @@ TEST_CASE("distinct_directions_counts_occupied_5_degree_cells") {
 }
 
 TEST_CASE("inconsistent_points_counts_los_below_and_nlos_above_the_interpolated_boundary") {
-  // A ramp 0° at azimuth 1° (bin 0) … 359° at 360° (bin 359) over 360 bins, scaled by 0.25:
-  // b(az) = 0.25·(az − 1) between 1° and 360°, and from 360° back to 1° (0°) it falls linearly.
+  // mask[j] = 0.25·j: 0° at azimuth 1° … 89.75° at 360°, then linearly back to 0° at 361° = 1°.
   float mask[kSkymaskBins];
   for (std::size_t j = 0; j < kSkymaskBins; ++j) mask[j] = 0.25f * static_cast<float>(j);
   CHECK(mask_at(mask, 41.0f) == doctest::Approx(10.0f));

@@ -238,7 +238,8 @@ def test_info_counts_the_points_the_boundary_contradicts(method, params):
     los = los ^ flip
     mask, info = sm.estimate(az, el, los, method=method, info=True, **params)
     wrong, near = wrong_side(az, el, los, mask)
-    assert abs(info["inconsistent_after"] - wrong) <= near
+    key = "inconsistent_after" if method == "spline" else "inconsistent_points"  # spline: after eq. 7
+    assert abs(info[key] - wrong) <= near
     assert wrong > 0
 
 

@@ -65,6 +65,27 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
     for e in eps:
         if e.skymask is None:
             assert len(labelled_points(e)[0]) == 0
+            assert e.skymask_info["inconsistent_points"] == 0
+    # An SVM flattened by a small C contradicts many: each epoch's count is still the recount.
+    _, flat = epochs(skymask="svm", skymask_params={"C": 0.05})
+    total = 0
+    for e in flat:
+        if e.skymask is None:
+            continue
+        az, el, los = labelled_points(e)
+        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
+        wrong, near = np.where(los, el < b, el > b), np.abs(el - b) < 1e-3
+        assert abs(e.skymask_info["inconsistent_points"] - int(np.sum(wrong))) <= int(np.sum(near)), e.tow
+        total += int(np.sum(wrong))
+    assert total > 100
+    # Switched off mid-stream, no epoch keeps the last estimate's count.
+    eng = Engine()
+    data = BUNDLED_LOG.read_bytes()
+    first = eng.feed(data[: len(data) // 2])
+    assert any(e.skymask_info["inconsistent_points"] > 0 for e in first)
+    eng.set_skymask("off")
+    rest = eng.feed(data[len(data) // 2:]) + eng.flush()
+    assert rest and all(e.skymask is None and e.skymask_info["inconsistent_points"] == 0 for e in rest)
 
 
 def test_engine_accumulation_equals_the_python_accumulator():
@@ -256,8 +277,10 @@ def test_cli_jsonl_carries_the_skymask_and_bad_parameters_are_one_line(tmp_path)
                    and s["el"] >= 0 and abs(s["cn0"] - 35.0) < 5.0)
         assert rec["skymask_uncertain"] == near, rec["tow"]
     assert sum(rec["skymask_uncertain"] for rec in records) > 100
-    # The engine's count of the points each estimate contradicts (checked in the tests above).
-    assert all(0 <= rec["skymask_inconsistent"] <= rec["skymask_points"] for rec in records)
+    # The count of the points each estimate contradicts is the engine's (checked above).
+    from skyvis.replay import replay
+    counts = [e.skymask_info["inconsistent_points"] for e in replay(BUNDLED_LOG, skymask_window_s=30)]
+    assert [rec["skymask_inconsistent"] for rec in records] == counts and sum(counts) > 0
     for bad in (["--skymask-param", "q=1"], ["--skymask-param", "p"], ["--skymask-window", "-1"],
                 ["--truth", tmp_path / "missing.jsonl", "--plot", tmp_path / "plots"],
                 ["--skymask-label-margin", "-2"],
@@ -367,7 +390,18 @@ def test_cli_summary_reports_the_sky_visibility():
         points += len(az)
         wrong += int(np.sum(np.where(los, el < b, el > b)))
     line = next(s for s in r.stdout.splitlines() if s.startswith("skymask points on the wrong side"))
-    assert wrong > 0 and line.endswith(f": {100 * wrong / points:.1f} % of {points} over those epochs"), line
+    assert wrong > 0 and line.endswith(f": {100 * wrong / points:.1f} % of {points} point-epochs"), line
+    # In a window a point counts once per epoch it stays: the share is over the estimates' points.
+    r = run_cli(BUNDLED_LOG, "--format", "summary", "-q", "--skymask-window", "30", "--skymask", "svm",
+                "--skymask-param", "C=0.05")
+    assert r.returncode == 0, r.stderr
+    eps = [e for e in replay(BUNDLED_LOG, skymask_window_s=30, skymask="svm", skymask_params={"C": 0.05})
+           if e.sky_visibility is not None]
+    points = sum(int(e.skymask_info["points"]) for e in eps)
+    wrong = sum(int(e.skymask_info["inconsistent_points"]) for e in eps)
+    assert points > sum(int(e.skymask_info["epoch_points"]) for e in eps) and wrong > 0.1 * points
+    line = next(s for s in r.stdout.splitlines() if s.startswith("skymask points on the wrong side"))
+    assert line.endswith(f": {100 * wrong / points:.1f} % of {points} point-epochs"), line
 
 
 def test_skymask_capacity_overflow_is_counted_and_reported():

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// @brief Skymask: the elevation of the building boundary at every degree of azimuth (element i
-///        for azimuth i+1°), the points estimators take, sky visibility, and the naive baseline
-///        every estimator is compared with.
+///        for azimuth i+1°), the points estimators take, sky visibility, the naive baseline
+///        every estimator is compared with, and reading a mask: its boundary between the 1° bins
+///        and the points it contradicts.
 #pragma once
 
 #include <cmath>
@@ -62,9 +63,13 @@ inline float mask_at(const float* mask, float az_deg) {
   return interpolate_bins([mask](std::size_t j) { return mask[j]; }, az_deg);
 }
 
-/// Points on the wrong side of a mask (paper 000 eq. 7's inconsistent satellites): LOS below
-/// the boundary, NLOS above it (on it is either side). How far an estimate contradicts the
-/// labels it was made from: every estimator's info and the engine's epochs report it.
+/// Whether a point lies on the wrong side of a boundary elevation b (paper 000 eq. 7's
+/// inconsistent satellites): LOS below it, NLOS above it; on it is either side.
+inline bool on_wrong_side(const SkyPoint& p, float b) { return p.los ? p.elevation_deg < b : p.elevation_deg > b; }
+
+/// The points on the wrong side of mask (on_wrong_side at mask_at): how far an estimate
+/// contradicts the labels it was made from. The spline's and the SVM's info and the engine's
+/// epochs report it.
 std::size_t inconsistent_points(const SkyPoint* points, std::size_t n, const float* mask);
 
 /// Circular distance between two azimuths [deg], in [0, 180].

@@ -32,9 +32,6 @@ struct SkymaskOutput {
   /// no-information default (paper 000: the skyline cannot be estimated, 90°) and the boundary
   /// rests on the building outline and that default alone.
   bool sky_default = false;
-  /// Of the points, those on the wrong side of the estimated boundary (inconsistent_points: LOS
-  /// below it, NLOS above): what the estimate contradicts of its own evidence.
-  std::uint16_t inconsistent_points = 0;
   /// The accumulation window started anew this epoch (the receiver moved, the receiver clock
   /// was reset, or time went back); never set without a window.
   bool window_reset = false;
@@ -45,6 +42,10 @@ struct SkymaskOutput {
   /// once every stored point is a bound): the estimate lacks them. Summed in
   /// EngineStats::dropped_skymask_points.
   std::uint16_t dropped_points = 0;
+  /// Of the points, those on the wrong side of the estimated boundary (inconsistent_points: LOS
+  /// below it, NLOS above; on it is either side): what the estimate contradicts of its own
+  /// evidence. 0 without an estimate.
+  std::uint16_t inconsistent_points = 0;
 };
 
 }  // namespace skyvis::skymask

@@ -62,10 +62,11 @@ struct SvmSkymaskInfo {
   std::uint16_t support_vectors = 0;
   int iterations = 0;
   bool converged = false;
-  /// Points on the wrong side of the boundary read out (inconsistent_points). The soft margin
-  /// leaves some there; a small C or a wide σ flattens the decision until it contradicts many
-  /// (C = 0.05 on the bundled log: 41 % of the points, against 0 with the defaults).
-  std::uint16_t inconsistent_after = 0;
+  /// Points on the wrong side of the boundary read out (the function inconsistent_points). The
+  /// soft margin leaves some there; a small C or a wide σ flattens the decision until it
+  /// contradicts many (`skyvis-stream --format summary` of the bundled log with C = 0.05: 41 %
+  /// of the points, against 0 with the defaults).
+  std::uint16_t inconsistent_points = 0;
 };
 
 /// Scratch (the SMO trainer with its kernel-row cache and the model: ~190 KiB at the default
