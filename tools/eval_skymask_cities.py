@@ -22,7 +22,9 @@ Street points on the inner streets (not the ring road around the grid), in the m
 the city, 1.5 m above the ground and at least 1.5 m from the kerb; true skymask by the
 simulator's exact ray tracing (skyvis.sim.city). Sky: every GPS, GLONASS, Galileo, BeiDou and QZSS
 satellite of the 2024 element sets at a time drawn per point within ±12 h of --tle-time, at the
-city's latitude (or --lat); visibility against the true skymask (perfect classification). The
+city's latitude (or --lat), with each point's city turned about it by --rotate (whole
+degrees, or a random angle per point; default 0: the grids run north–south and east–west);
+visibility against the true skymask (perfect classification). The
 accumulated row adds an epoch every --step seconds to skyvis.skymask.Accumulator (its thinning
 and, when full, its boundary bins; the table says how many points it thinned). With --tle, LEO
 points (--tle-max, spread as skyvis-stream spreads them, at most what the core's point capacity
@@ -143,6 +145,11 @@ def model_points(rng, n: int):
     return validation.outdoor_points(city, n, rng), tuple(float(v) for v in city.to_geodetic(0.0, 0.0))
 
 
+def rotated(mask, degrees: int):
+    """The skymask of a city turned `degrees` clockwise about the point (element i: azimuth i+1°)."""
+    return np.roll(np.asarray(mask), degrees % 360)
+
+
 def sky(constellation, t_gps_s: float, lat_deg: float, lon_deg: float, mask, n_max=None):
     """(az, el, los) of the constellation's satellites above the horizon at a GPS time [s],
     visibility against the true skymask; at most n_max spread over the sky."""
@@ -174,6 +181,13 @@ def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
         places = street_points(city, streets, extent, rng, args.points)
         lat_deg, lon_deg = kind["lat_deg"], kind["lon_deg"]
     lat_deg = lat_deg if args.lat is None else args.lat
+    # The generated grids run north–south and east–west; --rotate turns each point's city about
+    # it. A city turned θ clockwise has at azimuth a the skyline the unturned one has at a − θ,
+    # so for whole degrees the true skymask is the unturned one rolled by θ bins, exactly. Its
+    # own generator: the points and times drawn stay those without --rotate.
+    turns = np.random.default_rng([args.seed, 360])
+    places = [(e, n, rotated(mask, int(turns.integers(360)) if args.rotate == "random" else int(args.rotate)))
+              for e, n, mask in places]
     accumulated = f"accumulated {args.window:.0f} s"
     configs = ["single epoch", accumulated] + (["+ LEO, single epoch"] if leo is not None else [])
     rows = {c: {m: [] for m in METHODS} for c in configs}
@@ -226,6 +240,9 @@ def main() -> int:
                     help="points per city: street points, or Shibuya's outdoor points (default 100)")
     ap.add_argument("--seed", type=int, default=7, help="draws the cities, points and times (default 7)")
     ap.add_argument("--lat", type=float, help="the sky's latitude [deg] instead of each city's own")
+    ap.add_argument("--rotate", default="0", metavar="DEG|random",
+                    help="turn every city about each point by whole degrees clockwise, or by a random "
+                         "angle per point (default 0: the grids run north–south)")
     ap.add_argument("--window", type=float, default=900.0, help="accumulation window [s] (default 900)")
     ap.add_argument("--step", type=float, default=30.0, help="epoch interval when accumulating [s] (default 30)")
     ap.add_argument("--gnss-tle", default=str(TLE_DIR / "gnss.txt"), help="GNSS element sets")
@@ -238,6 +255,11 @@ def main() -> int:
 
     if args.points < 1 or args.seed < 0:
         return fail("--points must be >= 1 and --seed >= 0")
+    if args.rotate != "random":
+        try:
+            args.rotate = int(args.rotate)
+        except ValueError:
+            return fail(f"--rotate must be whole degrees or 'random', not {args.rotate!r}")
     if args.lat is not None and not -90.0 <= args.lat <= 90.0:
         return fail(f"--lat must be in [-90, 90], not {args.lat:g}")
     if not (math.isfinite(args.window) and 0.0 < args.window < 1e30 and math.isfinite(args.step)

@@ -146,10 +146,46 @@ def test_shibuya_reference_points_are_new_outdoor_points():
         == ["single epoch", "accumulated 60 s"] * 2  # the table, then the differences
 
 
+def test_rotated_mask_is_the_turned_city_ray_traced():
+    """--rotate rolls each true skymask; here the city itself is turned 37° clockwise about the
+    point (every footprint corner's azimuth from it plus 37°) and ray-traced afresh."""
+    from skyvis.sim.city import City
+
+    mod = tool_module()
+    boxes = [((4, 10, -30, 25), 22.0), ((-18, -6, -5, 40), 35.0), ((-40, 40, 50, 70), 15.0), ((10, 30, -60, -45), 60.0)]
+    theta = math.radians(37.0)
+
+    def turned(x, y):  # azimuth atan2(east, north) + θ
+        return x * math.cos(theta) + y * math.sin(theta), y * math.cos(theta) - x * math.sin(theta)
+
+    def prisms(turn):
+        out = []
+        for (x0, x1, y0, y1), h in boxes:
+            ring = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+            out.append((np.array([turned(x, y) if turn else (x, y) for x, y in ring]), 0.0, h))
+        return out
+
+    mask = City.from_prisms(prisms(False)).skymask_enu(0.0, 0.0, 1.5)
+    want = City.from_prisms(prisms(True)).skymask_enu(0.0, 0.0, 1.5)
+    assert np.ptp(mask) > 30  # a skyline with structure to turn
+    np.testing.assert_allclose(mod.rotated(mask, 37), want, atol=1e-3)
+    np.testing.assert_allclose(mod.rotated(mask, 37 - 360), want, atol=1e-3)
+    # The tool turns the skymasks, not the truth's visibility, and the estimates see the turn.
+    rows = {}
+    for turn in ("0", "180"):
+        r = subprocess.run([sys.executable, str(TOOL), "--city", "suburb", "--points", "3", "--window", "60",
+                            "--rotate", turn], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        rows[turn] = [line.split("|")[3:] for line in r.stdout.splitlines() if line.startswith("| suburb (")][:2]
+    assert [row[0] for row in rows["0"]] == [row[0] for row in rows["180"]]  # true visibility
+    assert rows["0"] != rows["180"]
+
+
 @pytest.mark.parametrize("args", [["--points", "0"], ["--gnss-tle", "/nonexistent.txt"], ["--window", "inf"],
                                   ["--step", "1e-12"], ["--step", "1000"], ["--tle-max", "1000"],
                                   ["--tle", "/dev/null"], ["--tle-time", "2025-03-01T00:00:00Z"],
-                                  ["--tle-time", "noon"], ["--lat", "95"]])
+                                  ["--tle-time", "noon"], ["--lat", "95"],
+                                  ["--rotate", "north"], ["--rotate", "1.5"]])
 def test_bad_arguments_are_one_line_errors(args):
     r = subprocess.run([sys.executable, str(TOOL), "--points", "2", *args], capture_output=True, text=True,
                        timeout=120)
