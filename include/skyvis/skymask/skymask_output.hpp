@@ -42,9 +42,9 @@ struct SkymaskOutput {
   /// once every stored point is a bound): the estimate lacks them. Summed in
   /// EngineStats::dropped_skymask_points.
   std::uint16_t dropped_points = 0;
-  /// Of the points, those on the wrong side of the estimated boundary (inconsistent_points: LOS
-  /// below it, NLOS above; on it is either side): what the estimate contradicts of its own
-  /// evidence. 0 without an estimate.
+  /// Of the points, those on the wrong side of the estimated boundary (the function
+  /// inconsistent_points: LOS below it, NLOS above; on it is either side): what the estimate
+  /// contradicts of its own evidence. 0 without an estimate.
   std::uint16_t inconsistent_points = 0;
 };
 
