@@ -5,12 +5,21 @@ from __future__ import annotations
 import gzip
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BUNDLED_LOG = ROOT / "tests" / "data" / "f9p_multignss_rawx_sfrbx_75s.ubx"
 SHARED = ROOT.parent / "shared" / "data"
 SHARED_UBX = SHARED / "ubx"
+
+
+def wrong_side(az, el, los, mask):
+    """A skymask's LOS points below it and NLOS points above, counted with numpy's periodic
+    interpolation: (how many, how many lie within 1e-3° of it, where float and double may
+    disagree). az/el as numpy arrays [deg], los boolean."""
+    b = np.interp(az % 360, np.arange(1, 361), mask, period=360)
+    return int(np.sum(np.where(los, el < b, el > b))), int(np.sum(np.abs(el - b) < 1e-3))
 
 
 def shared_ubx_files() -> list[Path]:

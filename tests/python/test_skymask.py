@@ -10,6 +10,8 @@ import pytest
 import skyvis.skymask as sm
 from skyvis import _core
 
+from conftest import wrong_side
+
 AZ = np.arange(1, 361)
 SKYLINE = 30 + 25 * np.sin(np.radians(AZ) * 2)  # 5°–55°, two buildings and two streets
 
@@ -220,14 +222,6 @@ def test_degenerate_inputs_give_defined_results(method):
     assert sm.sky_visibility(all_los) > sm.sky_visibility(all_nlos)
     if method != "svm":  # the SVM's boundary is smooth over its anchors, not forced below each LOS
         assert np.all(all_los[[9, 99, 199, 299, 349]] <= np.array([20, 30, 40, 50, 60]) + 1.0)
-
-
-def wrong_side(az, el, los, mask):
-    """Points on the wrong side of a mask, counted here (numpy's periodic interpolation), and
-    how many lie so near it (1e-3°) that float and double may disagree."""
-    b = np.interp(np.mod(az, 360), AZ, mask, period=360)
-    wrong = np.where(los, el < b, el > b)
-    return int(np.sum(wrong)), int(np.sum(np.abs(el - b) < 1e-3))
 
 
 @pytest.mark.parametrize("method, params", [("spline", {}), ("svm", {}), ("svm", {"C": 0.05})])

@@ -15,7 +15,7 @@ import skyvis.skymask as sm
 from skyvis.engine import Engine
 from skyvis.errors import SkyPointSourceError
 
-from conftest import BUNDLED_LOG, ROOT, SHARED
+from conftest import BUNDLED_LOG, ROOT, SHARED, wrong_side
 
 
 def epochs(**kw):
@@ -55,10 +55,9 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
         assert e.skymask_info["sky_default"] == info["sky_default"]
         assert not e.skymask_info["window_reset"]  # no window
         # The points the estimate contradicts, counted here against the epoch's own mask.
-        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
-        wrong, near = np.where(los, el < b, el > b), np.abs(el - b) < 1e-3
-        assert abs(e.skymask_info["inconsistent_points"] - int(np.sum(wrong))) <= int(np.sum(near)), e.tow
-        contradicted += int(np.sum(wrong))
+        wrong, near = wrong_side(az, el, los, e.skymask)
+        assert abs(e.skymask_info["inconsistent_points"] - wrong) <= near, e.tow
+        contradicted += wrong
     assert contradicted > 0  # the spline smooths past a few of its satellites on this log
     assert {e.skymask_info["sky_default"] for e in with_mask} == {True, False}  # the log has both
     # Epochs without a labelled satellite (ephemerides not yet decoded) have none.
@@ -73,10 +72,9 @@ def test_engine_mask_is_the_estimate_of_the_labelled_satellites():
         if e.skymask is None:
             continue
         az, el, los = labelled_points(e)
-        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
-        wrong, near = np.where(los, el < b, el > b), np.abs(el - b) < 1e-3
-        assert abs(e.skymask_info["inconsistent_points"] - int(np.sum(wrong))) <= int(np.sum(near)), e.tow
-        total += int(np.sum(wrong))
+        wrong, near = wrong_side(az, el, los, e.skymask)
+        assert abs(e.skymask_info["inconsistent_points"] - wrong) <= near, e.tow
+        total += wrong
     assert total > 100
     # Switched off mid-stream, no epoch keeps the last estimate's count.
     eng = Engine()
@@ -386,9 +384,8 @@ def test_cli_summary_reports_the_sky_visibility():
     points = wrong = 0
     for e in eps:
         az, el, los = labelled_points(e)
-        b = np.interp(az % 360, np.arange(1, 361), e.skymask, period=360)
         points += len(az)
-        wrong += int(np.sum(np.where(los, el < b, el > b)))
+        wrong += wrong_side(az, el, los, e.skymask)[0]
     line = next(s for s in r.stdout.splitlines() if s.startswith("skymask points on the wrong side"))
     assert wrong > 0 and line.endswith(f": {100 * wrong / points:.1f} % of {points} point-epochs"), line
     # In a window a point counts once per epoch it stays: the share is over the estimates' points.
