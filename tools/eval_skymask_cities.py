@@ -64,9 +64,7 @@ CITY_KINDS = {
                    street_m=lambda r: r.uniform(14, 22), lot_m=lambda r: r.uniform(10, 18),
                    height_m=lambda r: 0.0 if r.random() < 0.3 else r.uniform(5, 10)),
 }
-#: The acceptance's own city as a reference row: random outdoor points of the Shibuya model (as
-#: tools/make_validation_scenario.py draws them: outside buildings, at least 25 m from the training
-#: sites and the ten evaluation points, at least 5 % sky), at random times like the others.
+#: The acceptance's own city as a reference row (the module docstring says how its points are drawn).
 MODEL_CITY = "shibuya"
 BLOCKS_PER_SIDE = 5
 KERB_M = 1.5          # nearest a point comes to a street's edge
@@ -186,7 +184,7 @@ def evaluate_city(name, args, gnss, leo, t0_s: float, sm):
     # so for whole degrees the true skymask is the unturned one rolled by θ bins, exactly. Its
     # own generator: the points and times drawn stay those without --rotate.
     turns = np.random.default_rng([args.seed, 360])
-    places = [(e, n, rotated(mask, int(turns.integers(360)) if args.rotate == "random" else int(args.rotate)))
+    places = [(e, n, rotated(mask, int(turns.integers(360)) if args.rotate == "random" else args.rotate))
               for e, n, mask in places]
     accumulated = f"accumulated {args.window:.0f} s"
     configs = ["single epoch", accumulated] + (["+ LEO, single epoch"] if leo is not None else [])
