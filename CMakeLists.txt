@@ -58,6 +58,7 @@ add_library(skyvis_core
   src/skymask/periodic_spline.cpp
   src/skymask/spline_estimator.cpp
   src/skymask/svm_estimator.cpp
+  src/skymask/combined_estimator.cpp
 )
 add_library(skyvis::core ALIAS skyvis_core)
 target_include_directories(skyvis_core PUBLIC

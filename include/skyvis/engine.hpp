@@ -104,7 +104,7 @@ class Engine final : private ubx::FrameHandler {
   [[nodiscard]] Status set_skymask_config(const skymask::SkymaskConfig& config);
   /// The stage's settings in effect (the label margin resolved).
   const skymask::SkymaskConfig& skymask_config() const { return skymask_.config(); }
-  /// Scratch for skymask::Method::Svm (caller-owned, see SkymaskStage::set_svm_estimator).
+  /// Scratch for skymask::Method::Svm and Combined (caller-owned, see SkymaskStage::set_svm_estimator).
   void set_skymask_svm_estimator(skymask::SvmEstimator* estimator) { skymask_.set_svm_estimator(estimator); }
   /// Extra sky points per epoch (LEO, …); nullptr removes the source.
   void set_sky_point_source(skymask::SkyPointSource* source) { skymask_.set_source(source); }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-/// @brief Bindings of the skymask estimators (spline, SVM, naive baseline) and the periodic
+/// @brief Bindings of the skymask estimators (spline, SVM, their mean, naive baseline) and the periodic
 ///        spline. Arguments are checked in python/skyvis/skymask.py; a non-Ok status here is a
 ///        ValueError.
 #include <pybind11/numpy.h>
@@ -12,6 +12,7 @@
 #include "dtypes.hpp"
 #include "skymask_params.hpp"
 #include "skyvis/skymask/accumulator.hpp"
+#include "skyvis/skymask/combined_estimator.hpp"
 #include "skyvis/skymask/periodic_spline.hpp"
 #include "skyvis/skymask/skymask.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
@@ -50,6 +51,43 @@ void check(Status st, const char* what) {
   throw py::value_error(std::string(what) + ": " + status_name(st));
 }
 
+py::dict spline_info(const skymask::SplineInfo& info) {
+  py::dict d;
+  d["los"] = info.los;
+  d["nlos"] = info.nlos;
+  d["sky_selected"] = info.sky_selected;
+  d["building_selected"] = info.building_selected;
+  d["sky_virtual"] = info.sky_virtual;
+  d["building_virtual"] = info.building_virtual;
+  d["sky_satisfied"] = info.sky_satisfied;
+  d["building_satisfied"] = info.building_satisfied;
+  d["sky_default"] = info.sky_default;
+  d["building_default"] = info.building_default;
+  d["scene_weight"] = info.scene_weight;
+  d["rectify_passes"] = info.rectify_passes;
+  d["inconsistent_after"] = info.inconsistent_after;
+  d["dense"] = info.dense;
+  d["window_coverage"] = info.window_coverage;
+  d["directions"] = info.directions;
+  d["middle_gap_deg"] = info.middle_gap_deg;
+  d["large_gap_deg"] = info.large_gap_deg;
+  return d;
+}
+
+py::dict svm_info(const skymask::SvmSkymaskInfo& info) {
+  py::dict d;
+  d["los"] = info.los;
+  d["nlos"] = info.nlos;
+  d["anchors"] = info.anchors;
+  d["sigma_deg"] = info.sigma_deg;
+  d["directions"] = info.directions;
+  d["support_vectors"] = info.support_vectors;
+  d["iterations"] = info.iterations;
+  d["converged"] = info.converged;
+  d["inconsistent_points"] = info.inconsistent_points;
+  return d;
+}
+
 py::array_t<float> new_mask() { return py::array_t<float>(static_cast<py::ssize_t>(kSkymaskBins)); }
 
 }  // namespace
@@ -64,26 +102,7 @@ void bind_skymask(py::module_& m) {
         skymask::SplineInfo info;
         auto out = new_mask();
         check(est->estimate(pts.data(), pts.size(), prm, out.mutable_data(), &info), "skymask spline");
-        py::dict d;
-        d["los"] = info.los;
-        d["nlos"] = info.nlos;
-        d["sky_selected"] = info.sky_selected;
-        d["building_selected"] = info.building_selected;
-        d["sky_virtual"] = info.sky_virtual;
-        d["building_virtual"] = info.building_virtual;
-        d["sky_satisfied"] = info.sky_satisfied;
-        d["building_satisfied"] = info.building_satisfied;
-        d["sky_default"] = info.sky_default;
-        d["building_default"] = info.building_default;
-        d["scene_weight"] = info.scene_weight;
-        d["rectify_passes"] = info.rectify_passes;
-        d["inconsistent_after"] = info.inconsistent_after;
-        d["dense"] = info.dense;
-        d["window_coverage"] = info.window_coverage;
-        d["directions"] = info.directions;
-        d["middle_gap_deg"] = info.middle_gap_deg;
-        d["large_gap_deg"] = info.large_gap_deg;
-        return py::make_tuple(out, d);
+        return py::make_tuple(out, spline_info(info));
       },
       py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
   m.def(
@@ -101,19 +120,33 @@ void bind_skymask(py::module_& m) {
           st = est->estimate(pts.data(), pts.size(), prm, dst, &info);
         }
         check(st, "skymask svm");
+        return py::make_tuple(out, svm_info(info));
+      },
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
+  m.def(
+      "skymask_combined",
+      [](const Floats& az, const Floats& el, const Bools& los, const py::dict& spline, const py::dict& svm) {
+        const auto pts = to_points(az, el, los);
+        const skymask::SplineParams sp = spline_params(spline);
+        const skymask::SvmSkymaskParams vp = svm_params(svm);
+        auto spline_est = std::make_unique<skymask::SplineEstimator>();
+        auto svm_est = std::make_unique<skymask::SvmEstimator>();
+        skymask::CombinedInfo info;
+        auto out = new_mask();
+        float* dst = out.mutable_data();
+        Status st;
+        {
+          py::gil_scoped_release release;
+          st = skymask::estimate_combined(*spline_est, *svm_est, pts.data(), pts.size(), sp, vp, dst, &info);
+        }
+        check(st, "skymask combined");
         py::dict d;
-        d["los"] = info.los;
-        d["nlos"] = info.nlos;
-        d["anchors"] = info.anchors;
-        d["sigma_deg"] = info.sigma_deg;
-        d["directions"] = info.directions;
-        d["support_vectors"] = info.support_vectors;
-        d["iterations"] = info.iterations;
-        d["converged"] = info.converged;
+        d["spline"] = spline_info(info.spline);
+        d["svm"] = svm_info(info.svm);
         d["inconsistent_points"] = info.inconsistent_points;
         return py::make_tuple(out, d);
       },
-      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("params"));
+      py::arg("az"), py::arg("el"), py::arg("los"), py::arg("spline"), py::arg("svm"));
   m.def(
       "skymask_naive",
       [](const Floats& az, const Floats& el, const Bools& los, float window_deg) {

@@ -30,7 +30,7 @@ WEIGHTINGS = ("elevation", "cn0-elevation")
 #: LOS/NLOS classifiers (C++ classify::Method order).
 CLASSIFIERS = ("none", "cn0", "svm")
 #: Skymask estimators (C++ skymask::Method order).
-SKYMASK_METHODS = ("off", "spline", "svm")
+SKYMASK_METHODS = ("off", "spline", "svm", "combined")
 #: The SVM model shipped with the package (trained by tools/train_classifier.py).
 DEFAULT_SVM_MODEL = Path(__file__).with_name("data") / "los_nlos_svm.txt"
 
@@ -178,11 +178,11 @@ class Engine:
         file path or a fitted :class:`skyvis.svm.SVC`; default the packaged model) or "none".
 
         Skymask (every epoch, from the labelled satellites; non-tracked ones are NLOS):
-        ``skymask`` "spline" (paper 000), "svm" (paper 001) or "off"; None: "spline", or "off"
-        with ``classifier`` "none", which labels nothing (an estimator asked for then is a
-        ValueError); ``skymask_params`` the
-        chosen estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` /
-        ``SVM_DEFAULTS``); ``skymask_window_s`` > 0 accumulates the satellites of that many
+        ``skymask`` "spline" (paper 000), "svm" (paper 001), "combined" (the mean of their
+        boundaries) or "off"; None: "spline", or "off" with ``classifier`` "none", which labels
+        nothing (an estimator asked for then is a ValueError); ``skymask_params`` the chosen
+        estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` / ``SVM_DEFAULTS``;
+        "combined" takes those of either); ``skymask_window_s`` > 0 accumulates the satellites of that many
         seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`).
         Satellites whose classifier score lies within ``skymask_label_margin`` of the decision
         are left out of the skymask (their label is a guess); None: the classifier's — 5 dB for
@@ -256,17 +256,19 @@ class Engine:
                                 f"{type(given).__name__} {_args._show(given)}")
         if method == "off" and params:
             raise ValueError("skymask parameters given with skymask off")
-        if method in ("spline", "svm"):
+        if method != "off":
             sm.check_params(method, params or {})
-        spline = sm._spline_params((params or {}) if method == "spline" else {})
-        svm = sm._params(sm.SVM_DEFAULTS, (params or {}) if method == "svm" else {}, "svm")
+        given = {"spline": (params or {}, {}), "svm": ({}, params or {}),
+                 "combined": sm._split_combined(params or {})}.get(method, ({}, {}))
+        spline = sm._spline_params(given[0])
+        svm = sm._svm_params(given[1])
         if label_margin is not None:
             label_margin = _args.real("skymask label margin", label_margin, 0.0)
         window_s = _args.real("skymask window_s", window_s, 0.0, 1e30, hi_open=True)  # the core holds a float
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))
-        if method == "svm" and self._skymask_svm_scratch is None:
+        if method in ("svm", "combined") and self._skymask_svm_scratch is None:
             self._skymask_svm_scratch = _core.SkymaskSvmScratch()  # ~60 KB, only when used
             self._core.set_skymask_svm_scratch(self._skymask_svm_scratch)
         self.options.update(skymask=method, skymask_params=dict(params or {}), skymask_window_s=window_s,

@@ -21,7 +21,9 @@ import numpy as np
 
 from skyvis import _args, _core
 
-METHODS = ("spline", "svm", "naive")
+#: "combined" is the mean of the spline's and the SVM's boundaries (beyond both papers;
+#: skymask/combined_estimator.hpp).
+METHODS = ("spline", "svm", "combined", "naive")
 
 #: Paper 000 parameters (skymask/spline_estimator.hpp).
 SPLINE_DEFAULTS = dict(window_deg=10.0, min_selected=5, middle_gap_deg=60.0, large_gap_deg=120.0,
@@ -132,6 +134,22 @@ def _svm_params(given: dict) -> dict:
     return p
 
 
+def _split_combined(given: dict) -> tuple[dict, dict]:
+    """A combined estimate's parameters as (spline's, SVM's): each name belongs to one of the two
+    (their names differ); ValueError for a name of neither."""
+    unknown = set(given) - set(SPLINE_DEFAULTS) - set(SVM_DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown combined parameters: {', '.join(sorted(unknown))} (known: those of "
+                         f"spline, {', '.join(SPLINE_DEFAULTS)}, and of svm, {', '.join(SVM_DEFAULTS)})")
+    return ({k: v for k, v in given.items() if k in SPLINE_DEFAULTS},
+            {k: v for k, v in given.items() if k in SVM_DEFAULTS})
+
+
+def _combined_params(given: dict) -> tuple[dict, dict]:
+    spline, svm = _split_combined(given)
+    return _spline_params(spline), _svm_params(svm)
+
+
 def _naive_params(given: dict) -> dict:
     p = _params(NAIVE_DEFAULTS, given, "naive")
     if not (np.isfinite(p["window_deg"]) and 0.0 < p["window_deg"] <= 180.0):
@@ -140,14 +158,11 @@ def _naive_params(given: dict) -> dict:
 
 
 def check_params(method: str, params: dict) -> None:
-    """ValueError for parameters of `method` ("spline" or "svm") that the core would reject in
-    some epoch: unknown names and non-numbers as :func:`estimate` reports them, then values out
-    of range (the ranges live in the C++ estimators), tried on no points and on as many as the
-    engine passes (the spline's dense_* values, the SVM's point capacity)."""
-    if method == "svm":
-        _svm_params(params)
-    else:
-        _spline_params(params)
+    """ValueError for parameters of `method` ("spline", "svm" or "combined") that the core would
+    reject in some epoch: unknown names and non-numbers as :func:`estimate` reports them, then
+    values out of range (the ranges live in the C++ estimators), tried on no points and on as
+    many as the engine passes (the spline's dense_* values, the SVM's point capacity)."""
+    _CHECKS[method](params)
     n = _core.MAX_SKYMASK_POINTS
     k = np.arange(n)
     el = 5.0 + 80.0 * ((k * 0.6180339887) % 1.0)  # spread over the sky, both classes
@@ -164,15 +179,18 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     """Skymask (360 boundary elevations [deg]) from satellite directions and visibility.
 
     method "spline" (paper 000; parameters :data:`SPLINE_DEFAULTS`), "svm" (paper 001;
-    :data:`SVM_DEFAULTS`) or "naive" (the baseline). With ``info=True`` returns
+    :data:`SVM_DEFAULTS`), "combined" (the mean of the two boundaries, beyond both papers; the
+    parameters of either, its details theirs under "spline" and "svm") or "naive" (the
+    baseline). With ``info=True`` returns
     ``(mask, details)``. Defined for every input up to :data:`skyvis._core.MAX_SKYMASK_POINTS`
     points (the core's fixed capacity; an :class:`Accumulator` thins more to the bounds of
     every azimuth bin). Without points or without LOS points the estimators fall back to what
     they assume of unseen sky: the spline 90° everywhere (paper 000: no sky outline; ``info``
     says ``sky_default``), the SVM and the baseline 45° where nothing lies near (the SVM's
     decision between its LOS anchors at 90° and NLOS anchors at 0°; the baseline's midpoint
-    of 0° and 90°). With LOS points but no NLOS point the spline's building outline is its 5°
-    default everywhere, and so is its boundary (paper 000: no NLOS, no building outline)."""
+    of 0° and 90°), the combined estimate the mean of the two. With LOS points but no NLOS point
+    the spline's building outline is its 5° default everywhere, and so is its boundary (paper
+    000: no NLOS, no building outline)."""
     info = _args.flag("info", info)
     az, el, lo = _points(az_deg, el_deg, los)
     if az.size > _core.MAX_SKYMASK_POINTS:
@@ -201,7 +219,7 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     return (mask, details) if info else mask
 
 
-_CHECKS = {"spline": _spline_params, "svm": _svm_params, "naive": _naive_params}
+_CHECKS = {"spline": _spline_params, "svm": _svm_params, "combined": _combined_params, "naive": _naive_params}
 
 
 def _run(method: str, az: np.ndarray, el: np.ndarray, lo: np.ndarray, params: dict):
@@ -210,6 +228,8 @@ def _run(method: str, az: np.ndarray, el: np.ndarray, lo: np.ndarray, params: di
         return _core.skymask_spline(az, el, lo, _spline_params(params))
     if method == "svm":
         return _core.skymask_svm(az, el, lo, _svm_params(params))
+    if method == "combined":
+        return _core.skymask_combined(az, el, lo, *_combined_params(params))
     return _core.skymask_naive(az, el, lo, **_naive_params(params)), {}
 
 

@@ -14,6 +14,7 @@ const char* method_name(Method m) {
     case Method::Off: return "off";
     case Method::Spline: return "spline";
     case Method::Svm: return "svm";
+    case Method::Combined: return "combined";
   }
   return "?";
 }
@@ -21,7 +22,8 @@ const char* method_name(Method m) {
 Status SkymaskStage::configure(const SkymaskConfig& config) {
   // Everything is checked before anything changes; Accumulator::configure checks first.
   if (config.label_margin < 0.0f) return Status::InvalidArgument;  // NaN passes: no margin
-  if (config.method != Method::Off && config.method != Method::Spline && config.method != Method::Svm)
+  if (config.method != Method::Off && config.method != Method::Spline && config.method != Method::Svm &&
+      config.method != Method::Combined)
     return Status::InvalidArgument;
   if (!SplineEstimator::valid(config.spline) || !SvmEstimator::params_valid(config.svm)) return Status::InvalidArgument;
   if (acc_.configure(config.accumulate) != Status::Ok) return Status::InvalidArgument;
@@ -100,6 +102,11 @@ void SkymaskStage::process(EpochResult& epoch) {
   } else if (config_.method == Method::Svm && svm_ != nullptr) {
     SvmSkymaskInfo info;
     st = svm_->estimate(acc_.points(), acc_.size(), config_.svm, out.mask_deg, &info);
+    out.inconsistent_points = info.inconsistent_points;
+  } else if (config_.method == Method::Combined && svm_ != nullptr) {
+    CombinedInfo info;
+    st = estimate_combined(spline_, *svm_, acc_.points(), acc_.size(), config_.spline, config_.svm, out.mask_deg, &info);
+    out.sky_default = info.spline.sky_default;
     out.inconsistent_points = info.inconsistent_points;
   }
   out.status = st;

@@ -225,7 +225,8 @@ TEST_CASE("no_heap_allocation_in_the_engine_skymask_stage") {
     float window_s;
   } runs[] = {{skyvis::skymask::Method::Spline, 0.0f},
               {skyvis::skymask::Method::Spline, 900.0f},
-              {skyvis::skymask::Method::Svm, 900.0f}};
+              {skyvis::skymask::Method::Svm, 900.0f},
+              {skyvis::skymask::Method::Combined, 900.0f}};
   for (const auto& run : runs) {
     skyvis::EngineConfig cfg;
     cfg.skymask.method = run.method;

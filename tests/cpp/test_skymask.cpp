@@ -2,13 +2,16 @@
 /// @brief The skymask's point normalisation in C++ (Python wraps azimuths itself, so its tests
 ///        never reach this code): circular azimuth, clamped and refused elevations, an estimate
 ///        that does not depend on how many turns an azimuth was given with, and the distinct
-///        directions the point-count rules count, and the count of points a mask contradicts.
+///        directions the point-count rules count, the count of points a mask contradicts, and the
+///        combined estimate as the mean of the spline's and the SVM's.
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <memory>
 
+#include "skyvis/skymask/combined_estimator.hpp"
 #include "skyvis/skymask/skymask.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
 
@@ -21,6 +24,8 @@ using skyvis::skymask::normalise_points;
 using skyvis::skymask::SkyPoint;
 using skyvis::skymask::SplineEstimator;
 using skyvis::skymask::SplineParams;
+using skyvis::skymask::SvmEstimator;
+using skyvis::skymask::SvmSkymaskParams;
 
 TEST_CASE("normalise_points_wraps_azimuth_and_checks_elevation") {
   const SkyPoint in[] = {{370.0f, 10.0f, true}, {-10.0f, 20.0f, false}, {-720.0f, 30.0f, true},
@@ -117,4 +122,34 @@ TEST_CASE("an_estimate_does_not_depend_on_the_turns_an_azimuth_was_given_with") 
   }
   // The wall is seen where it is: higher across north than across south.
   CHECK(ma[359] > ma[179] + 20.0f);
+}
+
+TEST_CASE("the_combined_estimate_is_the_mean_of_the_spline_and_the_svm") {
+  SkyPoint pts[40];
+  for (int i = 0; i < 40; ++i) {
+    const float az = 9.0f * static_cast<float>(i) + 4.0f;
+    const float el = 3.0f + std::fmod(41.0f * static_cast<float>(i), 85.0f);
+    pts[i] = {az, el, el > 30.0f + 15.0f * std::sin(az * 0.0349f)};
+  }
+  SplineEstimator spline;
+  auto svm = std::make_unique<SvmEstimator>();
+  SplineParams sp;
+  SvmSkymaskParams vp;
+  vp.C = 5.0f;
+  float a[kSkymaskBins], b[kSkymaskBins], c[kSkymaskBins];
+  REQUIRE(spline.estimate(pts, 40, sp, a) == Status::Ok);
+  REQUIRE(svm->estimate(pts, 40, vp, b) == Status::Ok);
+  skyvis::skymask::CombinedInfo info;
+  REQUIRE(skyvis::skymask::estimate_combined(spline, *svm, pts, 40, sp, vp, c, &info) == Status::Ok);
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) CHECK(c[i] == doctest::Approx(0.5f * (a[i] + b[i])).epsilon(1e-5));
+  CHECK(info.inconsistent_points == inconsistent_points(pts, 40, c));
+  CHECK(info.spline.los + info.spline.nlos == 40);
+  CHECK(info.svm.los + info.svm.nlos == 40);
+  // Either estimator's refusal is the combined estimate's.
+  SplineParams bad_spline;
+  bad_spline.p = 2.0;
+  CHECK(skyvis::skymask::estimate_combined(spline, *svm, pts, 40, bad_spline, vp, c) == Status::InvalidArgument);
+  SvmSkymaskParams bad_svm;
+  bad_svm.sigma_deg = 3.0f;
+  CHECK(skyvis::skymask::estimate_combined(spline, *svm, pts, 40, sp, bad_svm, c) == Status::InvalidArgument);
 }

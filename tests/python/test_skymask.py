@@ -187,7 +187,7 @@ def test_scaled_gaps_see_a_wall_no_los_satellite_crosses():
                                     - skyline)[wall]))
     assert np.mean(scaled) < np.mean(paper) - 4.0  # measured 13.3° against 19.4°
 
-@pytest.mark.parametrize("method", ["spline", "svm", "naive"])
+@pytest.mark.parametrize("method", ["spline", "svm", "combined", "naive"])
 def test_azimuth_is_circular(method):
     # A wall across north (340°–20°). Rotated by 180° (a whole number of the estimators' 10° and
     # 15° windows, so every window holds the same satellites) the scene puts the wall across
@@ -209,7 +209,7 @@ def test_azimuth_is_circular(method):
     assert np.mean(np.abs(np.roll(a, 90) - r)) < 1.0
 
 
-@pytest.mark.parametrize("method", ["spline", "svm", "naive"])
+@pytest.mark.parametrize("method", ["spline", "svm", "combined", "naive"])
 def test_degenerate_inputs_give_defined_results(method):
     empty = sm.estimate([], [], [], method=method)
     assert empty.shape == (360,) and np.all(np.isfinite(empty))
@@ -220,11 +220,11 @@ def test_degenerate_inputs_give_defined_results(method):
         assert m.shape == (360,) and np.all((m >= 0) & (m <= 90))
     # Only LOS satellites: an open sky below them; only NLOS: more sky blocked than open.
     assert sm.sky_visibility(all_los) > sm.sky_visibility(all_nlos)
-    if method != "svm":  # the SVM's boundary is smooth over its anchors, not forced below each LOS
+    if method in ("spline", "naive"):  # the SVM's boundary is smooth over its anchors, not forced below each LOS
         assert np.all(all_los[[9, 99, 199, 299, 349]] <= np.array([20, 30, 40, 50, 60]) + 1.0)
 
 
-@pytest.mark.parametrize("method, params", [("spline", {}), ("svm", {}), ("svm", {"C": 0.05})])
+@pytest.mark.parametrize("method, params", [("spline", {}), ("svm", {}), ("svm", {"C": 0.05}), ("combined", {})])
 def test_info_counts_the_points_the_boundary_contradicts(method, params):
     # A sampled skyline with a tenth of the labels flipped: no boundary satisfies them all.
     az, el, los = sampled_sky(80, 5)
@@ -235,6 +235,23 @@ def test_info_counts_the_points_the_boundary_contradicts(method, params):
     key = "inconsistent_after" if method == "spline" else "inconsistent_points"  # spline: after eq. 7
     assert abs(info[key] - wrong) <= near
     assert wrong > 0
+
+
+def test_combined_is_the_mean_of_the_spline_and_the_svm():
+    # Each parameter goes to the estimator that has it; the details are both estimators' own.
+    az, el, los = sampled_sky(60, 8)
+    for params in ({}, {"p": 3e-5, "C": 5.0}, {"window_deg": 15.0, "sigma_deg": 14.0, "readout": "p-band"}):
+        spline_keys = {k: v for k, v in params.items() if k in sm.SPLINE_DEFAULTS}
+        svm_keys = {k: v for k, v in params.items() if k in sm.SVM_DEFAULTS}
+        a, a_info = sm.estimate(az, el, los, method="spline", info=True, **spline_keys)
+        b, b_info = sm.estimate(az, el, los, method="svm", info=True, **svm_keys)
+        c, info = sm.estimate(az, el, los, method="combined", info=True, **params)
+        np.testing.assert_allclose(c, (a + b) / 2, atol=1e-4)
+        assert info["spline"] == a_info and info["svm"] == b_info
+    with pytest.raises(ValueError, match="unknown combined parameters: q"):
+        sm.estimate(az, el, los, method="combined", q=1)
+    with pytest.raises(ValueError, match="combined parameters out of range \\(sigma_deg=3"):
+        sm.estimate(az, el, los, method="combined", sigma_deg=3)
 
 
 def test_spline_defaults_without_information():

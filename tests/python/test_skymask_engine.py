@@ -181,6 +181,28 @@ def test_svm_and_off_and_parameters():
         Engine(skymask="cnn")
 
 
+def test_combined_is_the_mean_of_the_spline_and_svm_engines():
+    # The same log through three engines: every epoch's combined mask is the mean of the other
+    # two, each parameter reaching the estimator that has it.
+    runs = {m: epochs(skymask=m, skymask_params=kw)[1] for m, kw in
+            (("spline", {"p": 3e-5}), ("svm", {"C": 5.0}), ("combined", {"p": 3e-5, "C": 5.0}))}
+    n = 0
+    for a, b, c in zip(runs["spline"], runs["svm"], runs["combined"]):
+        assert (a.skymask is None) == (b.skymask is None) == (c.skymask is None)
+        if c.skymask is None:
+            continue
+        assert c.skymask_info["method"] == "combined"
+        np.testing.assert_allclose(c.skymask, (a.skymask + b.skymask) / 2, atol=1e-3)
+        assert c.skymask_info["sky_default"] == a.skymask_info["sky_default"]
+        az, el, los = labelled_points(c)
+        wrong, near = wrong_side(az, el, los, c.skymask)
+        assert abs(c.skymask_info["inconsistent_points"] - wrong) <= near, c.tow
+        n += 1
+    assert n > 50
+    with pytest.raises(ValueError, match="unknown combined parameters"):
+        Engine(skymask="combined", skymask_params=dict(q=1))
+
+
 def test_side_input_points_join_the_estimate():
     calls = []
 

@@ -9,7 +9,8 @@
 
 namespace skyvis::skymask {
 
-enum class Method : std::uint8_t { Off = 0, Spline = 1, Svm = 2 };
+/// Combined: the mean of the Spline's and the Svm's boundaries (combined_estimator.hpp).
+enum class Method : std::uint8_t { Off = 0, Spline = 1, Svm = 2, Combined = 3 };
 const char* method_name(Method m);
 
 /// The stage's result in the epoch (EpochResult::skymask).
@@ -28,7 +29,7 @@ struct SkymaskOutput {
   /// its stored point and is not counted here; SatelliteRow::in_skymask marks every one taken.
   std::uint16_t epoch_points = 0;
   std::uint16_t side_points = 0;   ///< … and this epoch's side-input points newly stored
-  /// Spline: fewer than min_selected LOS satellites were selected, so the sky outline is its
+  /// Spline (and Combined): fewer than min_selected LOS satellites were selected, so the sky outline is its
   /// no-information default (paper 000: the skyline cannot be estimated, 90°) and the boundary
   /// rests on the building outline and that default alone.
   bool sky_default = false;

@@ -10,6 +10,7 @@
 
 #include "skyvis/config.hpp"
 #include "skyvis/skymask/accumulator.hpp"
+#include "skyvis/skymask/combined_estimator.hpp"
 #include "skyvis/skymask/skymask.hpp"
 #include "skyvis/skymask/skymask_output.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
@@ -59,8 +60,9 @@ class SkymaskStage {
   /// InvalidArgument for bad accumulator parameters (nothing changed).
   [[nodiscard]] Status configure(const SkymaskConfig& config);
   const SkymaskConfig& config() const { return config_; }
-  /// Scratch of Method::Svm (~190 KiB, svm_estimator.hpp), owned by the caller so an image that estimates by spline
-  /// does not carry it; without one the SVM method reports InvalidArgument per epoch.
+  /// Scratch of Method::Svm and Method::Combined (~190 KiB, svm_estimator.hpp), owned by the caller so an
+  /// image that estimates by spline does not carry it; without one those methods report InvalidArgument per
+  /// epoch.
   void set_svm_estimator(SvmEstimator* estimator) { svm_ = estimator; }
   void set_source(SkyPointSource* source) { source_ = source; }
   /// Forgets the accumulated window (clock reset, new recording).

@@ -112,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="threshold of one signal, e.g. GPS:L2CL=30 (repeatable)")
     p.add_argument("--skymask", choices=SKYMASK_METHODS,
                    help="skymask estimator from the labelled satellites: spline (paper 000, default), svm "
-                        "(paper 001) or off (the default with --classifier none: nothing is labelled)")
+                        "(paper 001), combined (the mean of the two boundaries) or off (the default with "
+                        "--classifier none: nothing is labelled)")
     p.add_argument("--skymask-window", type=float, metavar="S",
                    help="accumulate the satellites of the last S seconds for the skymask (default 0: each "
                         "epoch on its own; a fix that moves resets the window)")
@@ -120,8 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="leave satellites whose classifier score is within SCORE of the decision out of the "
                         "skymask (default: 5 dB for --classifier cn0, 0 for svm)")
     p.add_argument("--skymask-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="estimator parameter, e.g. p=1e-6 (spline) or sigma_deg=10 (svm) (repeatable; names in "
-                        "skyvis.skymask)")
+                   help="estimator parameter, e.g. p=1e-6 (spline) or sigma_deg=10 (svm); combined takes "
+                        "either's (repeatable; names in skyvis.skymask)")
     p.add_argument("--truth", metavar="FILE",
                    help="simulator truth of this log (.truth.jsonl): the skyplot draws its true skymask at the "
                         "epoch of the estimate it draws (the last), or warns and leaves it out when the file is the "
