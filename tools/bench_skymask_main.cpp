@@ -3,8 +3,9 @@
 ///
 /// Usage: skyvis_bench_skymask [--gnss N] [--leo M] [--repeat R] [--envelope-passes P]
 /// Points spread uniformly over the hemisphere, LOS above a two-building skyline
-/// (30° + 25°·sin 2az). Spline on the N GNSS points; SVM on N GNSS + M LEO points (the issue's
-/// 60 + 200). Prints "key value" lines (best of R runs, µs).
+/// (30° + 25°·sin 2az). Spline on the N GNSS points; SVM and the combined estimate (both and
+/// their mean) on N GNSS + M LEO points (the 60 + 200). Prints "key value" lines (best of
+/// R runs, µs).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <random>
 #include <vector>
 
+#include "skyvis/skymask/combined_estimator.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
 #include "skyvis/skymask/svm_estimator.hpp"
 
@@ -73,10 +75,15 @@ int main(int argc, char** argv) {
     st = svm->estimate(all.data(), all.size(), skyvis::skymask::SvmSkymaskParams{}, mask, &info);
   });
   if (st != skyvis::Status::Ok) return 1;
+  const double t_combined = best_us(repeat, [&] {
+    st = skyvis::skymask::estimate_combined(*spline, *svm, all.data(), all.size(), spline_params,
+                                            skyvis::skymask::SvmSkymaskParams{}, mask);
+  });
+  if (st != skyvis::Status::Ok) return 1;
   const double t_naive = best_us(repeat, [&] { skyvis::skymask::naive_boundary(g.data(), g.size(), 15.0f, mask); });
   std::printf("gnss_points %d\nleo_points %d\nspline_us %.1f\nsvm_us %.1f\nsvm_support_vectors %d\nsvm_iterations %d\n"
-              "naive_us %.1f\nsizeof_spline_estimator %zu\nsizeof_svm_estimator %zu\n",
-              gnss, leo, t_spline, t_svm, info.support_vectors, info.iterations, t_naive,
+              "combined_us %.1f\nnaive_us %.1f\nsizeof_spline_estimator %zu\nsizeof_svm_estimator %zu\n",
+              gnss, leo, t_spline, t_svm, info.support_vectors, info.iterations, t_combined, t_naive,
               sizeof(skyvis::skymask::SplineEstimator), sizeof(skyvis::skymask::SvmEstimator));
   return 0;
 }

@@ -6,7 +6,8 @@ the sensitivity curve of paper 000 Fig. 15.
     python tools/eval_skymask.py                      # simulate shibuya10 now (15 min per point)
     python tools/eval_skymask.py --sim DIR [--every 60] [--runs 100]
 
-Configurations (each with spline, svm and the naive baseline), tables 1–3b for two GNSS skies:
+Configurations (each with spline, svm, combined (their mean) and the naive baseline), tables 1–3b
+for two GNSS skies:
 the simulator's (the satellites of the scenario's broadcast ephemerides, visibility from its ray
 tracing) and a multi-GNSS receiver's (every GPS, GLONASS, Galileo, BeiDou and QZSS satellite of
 the 2024 GNSS element sets at --tle-time, visibility against the true skymask):
@@ -38,7 +39,7 @@ from typing import Optional
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("spline", "svm", "naive")
+METHODS = ("spline", "svm", "combined", "naive")
 DEFAULT_TLES = ("starlink.txt", "oneweb.txt", "globalstar.txt", "orbcomm.txt", "iridium-next.txt")
 
 

@@ -31,8 +31,8 @@ points (--tle-max, spread as skyvis-stream spreads them, at most what the core's
 leaves beside the GNSS ones) join the single epoch.
 
 Per city and configuration: mean |sky-visibility error| [pp], its mean signed value (estimate −
-truth), and mean |Δelevation| [°], for spline, svm and the naive baseline (midpoint of the highest
-NLOS and lowest LOS within ±15°).
+truth), and mean |Δelevation| [°], for spline, svm, combined (their mean) and the naive baseline
+(midpoint of the highest NLOS and lowest LOS within ±15°).
 """
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("spline", "svm", "naive")
+METHODS = ("spline", "svm", "combined", "naive")
 TLE_DIR = ROOT.parent / "shared" / "data" / "tle" / "celestrak_2024-07-16"
 LEO_TLES = ("starlink.txt", "oneweb.txt", "globalstar.txt", "orbcomm.txt", "iridium-next.txt")
 

@@ -6,6 +6,22 @@
 
 namespace skyvis::skymask {
 
+namespace {
+
+/// The SVM's boundary into a local mask, then its mean with out's. Not inlined: the local mask
+/// (1.4 KiB) would otherwise sit in estimate_combined's frame beneath the spline's, the deepest
+/// call chain of the firmware image (tools/footprint.py).
+[[gnu::noinline]] Status average_svm_into(SvmEstimator& svm, const SkyPoint* points, std::size_t n,
+                                          const SvmSkymaskParams& params, float* out, SvmSkymaskInfo* info) {
+  float svm_mask[kSkymaskBins];
+  const Status st = svm.estimate(points, n, params, svm_mask, info);
+  if (st != Status::Ok) return st;
+  for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = 0.5f * (out[i] + svm_mask[i]);
+  return Status::Ok;
+}
+
+}  // namespace
+
 Status estimate_combined(SplineEstimator& spline, SvmEstimator& svm, const SkyPoint* points, std::size_t n,
                          const SplineParams& spline_params, const SvmSkymaskParams& svm_params, float* out,
                          CombinedInfo* info) {
@@ -14,10 +30,8 @@ Status estimate_combined(SplineEstimator& spline, SvmEstimator& svm, const SkyPo
   in = CombinedInfo{};
   Status st = spline.estimate(points, n, spline_params, out, &in.spline);
   if (st != Status::Ok) return st;
-  float svm_mask[kSkymaskBins];
-  st = svm.estimate(points, n, svm_params, svm_mask, &in.svm);
+  st = average_svm_into(svm, points, n, svm_params, out, &in.svm);
   if (st != Status::Ok) return st;
-  for (std::size_t i = 0; i < kSkymaskBins; ++i) out[i] = 0.5f * (out[i] + svm_mask[i]);
   in.inconsistent_points = static_cast<std::uint16_t>(std::min<std::size_t>(inconsistent_points(points, n, out), 65535));
   return Status::Ok;
 }

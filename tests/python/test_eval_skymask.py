@@ -74,9 +74,9 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
         dels.append(np.abs(est - mask))
     (single,) = [row for title, row in rows.items() if title.startswith("1. GNSS only (simulated")]
     cells = [c.strip() for c in single.strip("|").split("|")]
-    assert float(cells[9]) == pytest.approx(100 * np.mean(np.abs(np.array(vis) - true_vis)), abs=0.06)
+    assert float(cells[12]) == pytest.approx(100 * np.mean(np.abs(np.array(vis) - true_vis)), abs=0.06)
     d = np.concatenate(dels)
-    assert [float(x) for x in cells[10].split("/")] == pytest.approx([d.mean(), d.std(), d.max()], abs=0.06)
+    assert [float(x) for x in cells[13].split("/")] == pytest.approx([d.mean(), d.std(), d.max()], abs=0.06)
     assert re.search(r"\| \*\*mean\*\* \|", r.stdout)
     # The labels-leave-open row of table 1, from the same satellites by a loop written here.
     open_rows = r.stdout.split("### What the labels leave open")[1]

@@ -93,7 +93,7 @@ def test_table_matches_a_recomputation():
         return 0.5 * (np.where(near & ~los, el, 0.0).max(axis=1, initial=0.0)
                       + np.where(near & los, el, 90.0).min(axis=1, initial=90.0))
 
-    got = {c: {m: [] for m in ("spline", "svm", "naive")} for c in ("single", "accumulated")}
+    got = {c: {m: [] for m in ("spline", "svm", "combined", "naive")} for c in ("single", "accumulated")}
     for _, _, mask in mod.street_points(city, streets, extent, rng, 4):
         t = week * 604800.0 + tow + rng.uniform(-12.0, 12.0) * 3600.0
         acc = sm.Accumulator(window_s=90.0)
@@ -107,7 +107,7 @@ def test_table_matches_a_recomputation():
                 got[config][m].append((abs(err), err, np.mean(np.abs(est - mask))))
     for row, config in zip(rows, ("single", "accumulated")):
         cells = [c.strip() for c in row.strip("|").split("|")][3:]
-        for cell, m in zip(cells, ("spline", "svm", "naive")):
+        for cell, m in zip(cells, ("spline", "svm", "combined", "naive"), strict=True):
             absolute, signed, dels = np.mean(got[config][m], axis=0)
             shown = cell.replace("(", " ").replace(")", " ").replace("/", " ").split()
             assert [float(x) for x in shown] == pytest.approx([absolute, signed, dels], abs=0.051), (config, m)

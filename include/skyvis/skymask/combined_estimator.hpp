@@ -30,7 +30,8 @@ struct CombinedInfo {
 /// Estimates the skymask of n normalised points into out[kSkymaskBins] with both estimators
 /// (their scratch is the caller's) and takes the mean of the two boundaries. The first status
 /// that is not Ok (the spline's, then the SVM's) is returned, with out undefined. The SVM's
-/// boundary passes through a kSkymaskBins-float array on the stack.
+/// boundary passes through a kSkymaskBins-float array on the stack, in a frame apart from the
+/// spline's (whose chain is the deepest).
 [[nodiscard]] Status estimate_combined(SplineEstimator& spline, SvmEstimator& svm, const SkyPoint* points,
                                        std::size_t n, const SplineParams& spline_params,
                                        const SvmSkymaskParams& svm_params, float* out, CombinedInfo* info = nullptr);
