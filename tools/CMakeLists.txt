@@ -11,5 +11,5 @@ skyvis_add_tool(skyvis_replay replay_main.cpp)
 skyvis_add_tool(skyvis_bench_epoch bench_epoch_main.cpp)
 # Times the LOS/NLOS stage on an epoch of N satellites and the SMO trainer on P points.
 skyvis_add_tool(skyvis_bench_classify bench_classify_main.cpp)
-# Times the skymask estimators (spline on 60 GNSS points, SVM on 60 GNSS + 200 LEO points).
+# Times the skymask estimators (spline on 60 GNSS points, SVM and combined on 60 GNSS + 200 LEO points).
 skyvis_add_tool(skyvis_bench_skymask bench_skymask_main.cpp)

@@ -79,8 +79,8 @@ class EpochResult:
     ``sky_visibility`` [0, 1] come from the skymask stage (None when it is off or has no
     labelled satellite); ``skymask_info`` says what it rests on: ``points`` (``los_points`` of
     them LOS; side-input ``side_points`` new this epoch), ``uncertain_labels`` left out by the
-    label margin, ``dropped_points`` pushed out of the full store this epoch, ``sky_default`` (spline: too few LOS satellites for a sky outline, so the
-    boundary leans on its 90° default), ``inconsistent_points`` (of the points, LOS below the
+    label margin, ``dropped_points`` pushed out of the full store this epoch, ``sky_default`` (spline, and combined for its spline half: too few LOS
+    satellites for a sky outline, so the boundary leans on its 90° default), ``inconsistent_points`` (of the points, LOS below the
     estimated boundary or NLOS above it), ``window_reset`` (the accumulation window started anew),
     ``method`` and ``status``. ``sats["in_skymask"]`` marks the satellites taken.
     """
@@ -258,10 +258,15 @@ class Engine:
             raise ValueError("skymask parameters given with skymask off")
         if method != "off":
             sm.check_params(method, params or {})
-        given = {"spline": (params or {}, {}), "svm": ({}, params or {}),
-                 "combined": sm._split_combined(params or {})}.get(method, ({}, {}))
-        spline = sm._spline_params(given[0])
-        svm = sm._svm_params(given[1])
+        spline_given, svm_given = {}, {}
+        if method == "spline":
+            spline_given = params or {}
+        elif method == "svm":
+            svm_given = params or {}
+        elif method == "combined":
+            spline_given, svm_given = sm._split_combined(params or {})
+        spline = sm._spline_params(spline_given)
+        svm = sm._svm_params(svm_given)
         if label_margin is not None:
             label_margin = _args.real("skymask label margin", label_margin, 0.0)
         window_s = _args.real("skymask window_s", window_s, 0.0, 1e30, hi_open=True)  # the core holds a float
@@ -269,7 +274,7 @@ class Engine:
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))
         if method in ("svm", "combined") and self._skymask_svm_scratch is None:
-            self._skymask_svm_scratch = _core.SkymaskSvmScratch()  # ~60 KB, only when used
+            self._skymask_svm_scratch = _core.SkymaskSvmScratch()  # ~190 KiB, only when used
             self._core.set_skymask_svm_scratch(self._skymask_svm_scratch)
         self.options.update(skymask=method, skymask_params=dict(params or {}), skymask_window_s=window_s,
                             skymask_label_margin=self._core.skymask_label_margin)

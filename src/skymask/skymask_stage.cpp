@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "skyvis/epoch_result.hpp"
+#include "skyvis/skymask/combined_estimator.hpp"
 
 namespace skyvis::skymask {
 
@@ -110,7 +111,12 @@ void SkymaskStage::process(EpochResult& epoch) {
     out.inconsistent_points = info.inconsistent_points;
   }
   out.status = st;
-  if (st != Status::Ok) return;
+  if (st != Status::Ok) {  // a failed estimate may have written part of the mask: none is shown
+    for (float& v : out.mask_deg) v = std::numeric_limits<float>::quiet_NaN();
+    out.sky_default = false;
+    out.inconsistent_points = 0;
+    return;
+  }
   out.valid = true;
   out.sky_visibility = sky_visibility(out.mask_deg);
 }

@@ -282,3 +282,35 @@ TEST_CASE("an_epoch_without_an_estimate_has_no_skymask_values") {
     CHECK_FALSE(e.skymask.valid);
   }
 }
+
+TEST_CASE("a_failed_skymask_estimate_leaves_no_mask_behind") {
+  // Found in review: the combined estimate writes the spline's half before the SVM runs, so an
+  // SVM that then failed left the spline's mask in an epoch marked not valid. Here the SVM's
+  // 1° anchors exceed its point capacity (Python refuses that setting up front; C++ callers
+  // see it per epoch); without SVM scratch the method cannot run at all.
+  Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  auto svm = std::make_unique<skyvis::skymask::SvmEstimator>();
+  for (const bool scratch : {true, false}) {
+    skyvis::EngineConfig cfg;
+    cfg.skymask.method = skyvis::skymask::Method::Combined;
+    if (scratch) cfg.skymask.svm.anchor_step_deg = 1.0f;
+    auto engine = std::make_unique<skyvis::Engine>(cfg);
+    if (scratch) engine->set_skymask_svm_estimator(svm.get());
+    Collect sink;
+    engine->feed(d.data(), d.size(), sink);
+    engine->flush(sink);
+    int failed = 0;
+    for (const auto& e : sink.epochs) {
+      if (e.skymask.points == 0) continue;  // nothing labelled yet: no estimate was tried
+      ++failed;
+      CHECK_FALSE(e.skymask.valid);
+      CHECK(e.skymask.status == (scratch ? skyvis::Status::CapacityExceeded : skyvis::Status::InvalidArgument));
+      CHECK(std::isnan(e.skymask.sky_visibility));
+      CHECK_FALSE(e.skymask.sky_default);
+      CHECK(e.skymask.inconsistent_points == 0);
+      for (float v : e.skymask.mask_deg) CHECK(std::isnan(v));
+    }
+    CHECK(failed > 50);
+  }
+}

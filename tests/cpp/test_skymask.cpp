@@ -129,7 +129,8 @@ TEST_CASE("the_combined_estimate_is_the_mean_of_the_spline_and_the_svm") {
   for (int i = 0; i < 40; ++i) {
     const float az = 9.0f * static_cast<float>(i) + 4.0f;
     const float el = 3.0f + std::fmod(41.0f * static_cast<float>(i), 85.0f);
-    pts[i] = {az, el, el > 30.0f + 15.0f * std::sin(az * 0.0349f)};
+    // Every seventh label flipped: no boundary satisfies them all, so the count has work to do.
+    pts[i] = {az, el, (el > 30.0f + 15.0f * std::sin(az * 0.0349f)) != (i % 7 == 3)};
   }
   SplineEstimator spline;
   auto svm = std::make_unique<SvmEstimator>();
@@ -143,6 +144,7 @@ TEST_CASE("the_combined_estimate_is_the_mean_of_the_spline_and_the_svm") {
   REQUIRE(skyvis::skymask::estimate_combined(spline, *svm, pts, 40, sp, vp, c, &info) == Status::Ok);
   for (std::size_t i = 0; i < kSkymaskBins; ++i) CHECK(c[i] == doctest::Approx(0.5f * (a[i] + b[i])).epsilon(1e-5));
   CHECK(info.inconsistent_points == inconsistent_points(pts, 40, c));
+  CHECK(info.inconsistent_points > 0);
   CHECK(info.spline.los + info.spline.nlos == 40);
   CHECK(info.svm.los + info.svm.nlos == 40);
   // Either estimator's refusal is the combined estimate's.

@@ -238,7 +238,9 @@ def test_info_counts_the_points_the_boundary_contradicts(method, params):
 
 
 def test_combined_is_the_mean_of_the_spline_and_the_svm():
-    # Each parameter goes to the estimator that has it; the details are both estimators' own.
+    # Each parameter goes to the estimator that has it (no name belongs to both); the details
+    # are both estimators' own.
+    assert not set(sm.SPLINE_DEFAULTS) & set(sm.SVM_DEFAULTS)
     az, el, los = sampled_sky(60, 8)
     for params in ({}, {"p": 3e-5, "C": 5.0}, {"window_deg": 15.0, "sigma_deg": 14.0, "readout": "p-band"}):
         spline_keys = {k: v for k, v in params.items() if k in sm.SPLINE_DEFAULTS}

@@ -184,9 +184,10 @@ def test_svm_and_off_and_parameters():
 def test_combined_is_the_mean_of_the_spline_and_svm_engines():
     # The same log through three engines: every epoch's combined mask is the mean of the other
     # two, each parameter reaching the estimator that has it.
+    # (C = 0.05 flattens the SVM, so the mean contradicts some of its points: a count to check.)
     runs = {m: epochs(skymask=m, skymask_params=kw)[1] for m, kw in
-            (("spline", {"p": 3e-5}), ("svm", {"C": 5.0}), ("combined", {"p": 3e-5, "C": 5.0}))}
-    n = 0
+            (("spline", {"p": 3e-5}), ("svm", {"C": 0.05}), ("combined", {"p": 3e-5, "C": 0.05}))}
+    n = contradicted = 0
     for a, b, c in zip(runs["spline"], runs["svm"], runs["combined"]):
         assert (a.skymask is None) == (b.skymask is None) == (c.skymask is None)
         if c.skymask is None:
@@ -197,8 +198,9 @@ def test_combined_is_the_mean_of_the_spline_and_svm_engines():
         az, el, los = labelled_points(c)
         wrong, near = wrong_side(az, el, los, c.skymask)
         assert abs(c.skymask_info["inconsistent_points"] - wrong) <= near, c.tow
+        contradicted += wrong
         n += 1
-    assert n > 50
+    assert n > 50 and contradicted > 0
     with pytest.raises(ValueError, match="unknown combined parameters"):
         Engine(skymask="combined", skymask_params=dict(q=1))
 
@@ -421,6 +423,15 @@ def test_cli_summary_reports_the_sky_visibility():
     assert points > sum(int(e.skymask_info["epoch_points"]) for e in eps) and wrong > 0.1 * points
     line = next(s for s in r.stdout.splitlines() if s.startswith("skymask points on the wrong side"))
     assert line.endswith(f": {100 * wrong / points:.1f} % of {points} point-epochs"), line
+    # The combined estimate's sky defaults are its spline half's, and the line says so.
+    r = run_cli(BUNDLED_LOG, "--format", "summary", "-q", "--skymask", "combined", "--skymask-param", "C=5")
+    assert r.returncode == 0, r.stderr
+    eps = [e for e in replay(BUNDLED_LOG, skymask="combined", skymask_params={"C": 5.0}) if e.sky_visibility is not None]
+    vis = [e.sky_visibility for e in eps]
+    defaults = sum(e.skymask_info["sky_default"] for e in eps)
+    line = next(s for s in r.stdout.splitlines() if s.startswith("sky visibility (combined): mean"))
+    assert f"mean {100 * sum(vis) / len(vis):.1f} %" in line and defaults > 0, line
+    assert f", {defaults} of them with too few LOS satellites for a sky outline (90° default; the spline's half" in line
 
 
 def test_skymask_capacity_overflow_is_counted_and_reported():

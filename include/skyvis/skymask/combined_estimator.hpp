@@ -5,10 +5,10 @@
 /// The two estimators err in different places: the spline's outlines follow their selected
 /// satellites and fall back on Table 2's defaults in gaps, the SVM's decision spreads each label
 /// over its kernel's σ. Sky visibility is linear in the mask, so the mean's signed visibility
-/// error is the mean of theirs: never above the worse one's, below both where they err in
-/// opposite directions. Its |Δel| is at most the mean of theirs at every azimuth, and below both where
-/// they err on opposite sides of the truth; measured, it was the lowest of the three or tied with
-/// the SVM's in every set it was tried on (DESIGN.md, Skymask).
+/// error is the mean of theirs: never above the worse one's, and at most half of it where they
+/// err in opposite directions. Its |Δel| is at most the mean of theirs at every azimuth, and at
+/// most half the larger where they err on opposite sides of the truth; measured, it was the
+/// lowest of the three or tied with the SVM's in every set it was tried on (DESIGN.md, Skymask).
 #pragma once
 
 #include <cstddef>

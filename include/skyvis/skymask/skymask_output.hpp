@@ -29,9 +29,10 @@ struct SkymaskOutput {
   /// its stored point and is not counted here; SatelliteRow::in_skymask marks every one taken.
   std::uint16_t epoch_points = 0;
   std::uint16_t side_points = 0;   ///< … and this epoch's side-input points newly stored
-  /// Spline (and Combined): fewer than min_selected LOS satellites were selected, so the sky outline is its
-  /// no-information default (paper 000: the skyline cannot be estimated, 90°) and the boundary
-  /// rests on the building outline and that default alone.
+  /// Spline and Combined: fewer than min_selected LOS satellites were selected, so the spline's
+  /// sky outline is its no-information default (paper 000: the skyline cannot be estimated, 90°)
+  /// and its boundary rests on the building outline and that default alone (Combined: half of
+  /// the boundary, the SVM's the other half).
   bool sky_default = false;
   /// The accumulation window started anew this epoch (the receiver moved, the receiver clock
   /// was reset, or time went back); never set without a window.

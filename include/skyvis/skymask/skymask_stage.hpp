@@ -10,7 +10,6 @@
 
 #include "skyvis/config.hpp"
 #include "skyvis/skymask/accumulator.hpp"
-#include "skyvis/skymask/combined_estimator.hpp"
 #include "skyvis/skymask/skymask.hpp"
 #include "skyvis/skymask/skymask_output.hpp"
 #include "skyvis/skymask/spline_estimator.hpp"
