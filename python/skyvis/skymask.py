@@ -209,8 +209,11 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
         empty = np.zeros(0, np.float32), np.zeros(0, np.float32), np.zeros(0, bool)
         bad = []
         for key, value in params.items():
+            alone = {key: value}
+            if key in _NEEDS and _NEEDS[key] in params:  # p_min is checked only with its read-out
+                alone[_NEEDS[key]] = params[_NEEDS[key]]
             try:
-                _run(method, *empty, {key: value})
+                _run(method, *empty, alone)
             except ValueError:
                 bad.append(f"{key}={value!r}")
         what = ", ".join(bad) if bad else "together: " + ", ".join(f"{k}={v!r}" for k, v in params.items())
@@ -218,6 +221,10 @@ def estimate(az_deg: Any, el_deg: Any, los: Any, method: str = "spline", info: b
     mask = np.asarray(mask, dtype=np.float64)
     return (mask, details) if info else mask
 
+
+#: Parameters that are accepted only beside another one (_svm_params), tried with it when
+#: estimate() names the parameter the core refused.
+_NEEDS = {"p_min": "readout"}
 
 _CHECKS = {"spline": _spline_params, "svm": _svm_params, "combined": _combined_params, "naive": _naive_params}
 

@@ -301,6 +301,10 @@ def test_parameters_are_refused_rather_than_bent():
         sm.estimate(az, el, los, method="svm", p_min=0.99)  # the crossing read-out has no p
     band = sm.estimate(az, el, los, method="svm", readout="p-band")
     assert not np.array_equal(band, sm.estimate(az, el, los, method="svm", readout="p-band", p_min=0.99))
+    # The refused parameter is the one named, not p_min, which is only valid beside its read-out.
+    for method, bad in (("svm", {"C": -1.0}), ("combined", {"p": 2.0})):
+        with pytest.raises(ValueError, match=rf"{method} parameters out of range \({next(iter(bad))}=[^,]*\)$"):
+            sm.estimate(az, el, los, method=method, readout="p-band", p_min=0.5, **bad)
     for bad in (np.full(360, -30.0), np.full(360, 120.0)):
         with pytest.raises(ValueError, match=r"outside \[0, 90\]"):
             sm.sky_visibility(bad)
