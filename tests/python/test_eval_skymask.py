@@ -63,6 +63,10 @@ def test_tables_hold_the_true_visibility_and_the_baseline(canyon):
     for title, row in rows.items():
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert float(cells[1]) == pytest.approx(100 * true_vis, abs=0.06), title
+        # Visibility is linear in the mask: the combined column's mean visibility is the mean of
+        # the spline's and the SVM's (each printed to 0.1 %).
+        spline_vis, svm_vis, combined_vis = (float(cells[i].split("/")[0]) for i in (2, 5, 8))
+        assert combined_vis == pytest.approx((spline_vis + svm_vis) / 2, abs=0.11), title
     # Table 1's baseline columns from the truth file's satellites (every 100th epoch).
     epochs = [json.loads(line) for line in open(result["truth"], encoding="utf-8")][::100]
     vis, dels = [], []
