@@ -366,8 +366,8 @@ void bind_engine(py::module_& m) {
           },
           py::arg("method"), py::arg("spline"), py::arg("svm"), py::arg("accumulate"),
           py::arg("label_margin") = std::numeric_limits<float>::quiet_NaN(),
-          "Skymask stage settings (method 0 off, 1 spline, 2 svm, 3 combined; parameter dicts as skyvis.skymask's defaults; "
-          "label_margin NaN: the classifier's).")
+          "Skymask stage settings (method 0 off, 1 spline, 2 svm, 3 combined; parameter dicts as "
+          "skyvis.skymask's defaults; label_margin NaN: the classifier's).")
       .def_property_readonly(
           "skymask_label_margin", [](const Engine& self) { return self.skymask_config().label_margin; },
           "The skymask stage's label margin in effect (the classifier's score units).")

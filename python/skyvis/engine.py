@@ -79,8 +79,9 @@ class EpochResult:
     ``sky_visibility`` [0, 1] come from the skymask stage (None when it is off or has no
     labelled satellite); ``skymask_info`` says what it rests on: ``points`` (``los_points`` of
     them LOS; side-input ``side_points`` new this epoch), ``uncertain_labels`` left out by the
-    label margin, ``dropped_points`` pushed out of the full store this epoch, ``sky_default`` (spline, and combined for its spline half: too few LOS
-    satellites for a sky outline, so the boundary leans on its 90° default), ``inconsistent_points`` (of the points, LOS below the
+    label margin, ``dropped_points`` pushed out of the full store this epoch, ``sky_default``
+    (spline, and combined for its spline half: too few LOS satellites for a sky outline, so the
+    boundary leans on its 90° default), ``inconsistent_points`` (of the points, LOS below the
     estimated boundary or NLOS above it), ``window_reset`` (the accumulation window started anew),
     ``method`` and ``status``. ``sats["in_skymask"]`` marks the satellites taken.
     """
@@ -182,8 +183,8 @@ class Engine:
         boundaries) or "off"; None: "spline", or "off" with ``classifier`` "none", which labels
         nothing (an estimator asked for then is a ValueError); ``skymask_params`` the chosen
         estimator's parameters (:data:`skyvis.skymask.SPLINE_DEFAULTS` / ``SVM_DEFAULTS``;
-        "combined" takes those of either); ``skymask_window_s`` > 0 accumulates the satellites of that many
-        seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`).
+        "combined" takes those of either); ``skymask_window_s`` > 0 accumulates the satellites of
+        that many seconds (``skymask_accumulate``: the other :data:`skyvis.skymask.ACCUMULATOR_DEFAULTS`).
         Satellites whose classifier score lies within ``skymask_label_margin`` of the decision
         are left out of the skymask (their label is a guess); None: the classifier's — 5 dB for
         the C/N0 rule (paper 000 Table 4: NLOS 5–10 dB below LOS), 0 for the SVM."""

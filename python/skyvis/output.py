@@ -286,7 +286,8 @@ class SummaryWriter:
                   f"{100 * min(v):.1f} %, max {100 * max(v):.1f} % over {len(v)} epochs")
                 if self.sky_defaults:
                     half = "; the spline's half of the combined boundary" if self.skymask_method == "combined" else ""
-                    w(f", {self.sky_defaults} of them with too few LOS satellites for a sky outline (90° default{half})")
+                    w(f", {self.sky_defaults} of them with too few LOS satellites for a sky outline "
+                      f"(90° default{half})")
                 w("\n")
                 # What the estimates contradict of their own labels: a few points where the
                 # boundary is smoothed past them; most of one kind when a parameter flattens it.

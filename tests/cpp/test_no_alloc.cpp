@@ -202,8 +202,8 @@ TEST_CASE("no_heap_allocation_in_the_skymask_estimators") {
 
 TEST_CASE("no_heap_allocation_in_the_engine_skymask_stage") {
   // The bundled log through the skymask stage: per epoch (spline), accumulated (spline), and
-  // accumulated by SVM and by the combined estimate with caller-owned SVM scratch. Every epoch with a labelled satellite (the
-  // stream's ephemerides arrive after ~20 s) must carry a mask.
+  // accumulated by SVM and by the combined estimate with caller-owned SVM scratch. Every epoch
+  // with a labelled satellite (the stream's ephemerides arrive after ~20 s) must carry a mask.
   skyvis::test::Bytes data;
   REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), data));
   auto svm = std::make_unique<skyvis::skymask::SvmEstimator>();
