@@ -34,17 +34,27 @@ Status SkymaskStage::configure(const SkymaskConfig& config) {
   return Status::Ok;
 }
 
+namespace {
+
+/// No estimate in out: NaN mask and visibility (never the previous epoch's sky), nothing it
+/// rests on reported.
+void clear_estimate(SkymaskOutput& out) {
+  out.valid = false;
+  out.sky_visibility = std::numeric_limits<float>::quiet_NaN();
+  for (float& v : out.mask_deg) v = std::numeric_limits<float>::quiet_NaN();
+  out.sky_default = false;
+  out.inconsistent_points = 0;
+}
+
+}  // namespace
+
 void SkymaskStage::process(EpochResult& epoch) {
   SkymaskOutput& out = epoch.skymask;
-  out.valid = false;
+  clear_estimate(out);
   out.method = config_.method;
   out.status = Status::Ok;
   out.points = out.los_points = out.epoch_points = out.side_points = out.uncertain_labels = out.dropped_points = 0;
-  out.inconsistent_points = 0;
-  out.sky_default = out.window_reset = false;
-  // Until an estimate fills them: NaN, never the previous epoch's sky.
-  out.sky_visibility = std::numeric_limits<float>::quiet_NaN();
-  for (float& v : out.mask_deg) v = std::numeric_limits<float>::quiet_NaN();
+  out.window_reset = false;
   for (SatelliteRow& s : epoch.sats) s.in_skymask = 0;
   if (config_.method == Method::Off) return;
   const double t = static_cast<double>(epoch.week) * 604800.0 + epoch.tow_s;
@@ -112,9 +122,7 @@ void SkymaskStage::process(EpochResult& epoch) {
   }
   out.status = st;
   if (st != Status::Ok) {  // a failed estimate may have written part of the mask: none is shown
-    for (float& v : out.mask_deg) v = std::numeric_limits<float>::quiet_NaN();
-    out.sky_default = false;
-    out.inconsistent_points = 0;
+    clear_estimate(out);
     return;
   }
   out.valid = true;
