@@ -284,3 +284,44 @@ def test_the_tle_nav_tool_gives_one_error_line(tmp_path, args, expected):
     err = proc.stderr.decode()
     assert proc.returncode == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert expected in err and not out.exists(), err
+
+
+@needs_tles
+def test_a_nearly_circular_orbit_is_written_with_a_positive_eccentricity(tmp_path):
+    """E15 (e = 0.0002) at toe 2024-07-16 04:00: the unconstrained fit lands at e = −2e-5,
+    which the engine's reader (like RINEX and the ICDs) refuses. The record is written as the
+    same orbit with e > 0, read, and puts E15 where SGP4 does."""
+    e15 = [t for t in load_tles(GNSS) if tle_nav.system_and_prn(t.name) == ("E", 15)]
+    week, tow = utc_to_gps(parse_utc("2024-07-16T03:45:00Z"), 18)
+    t0 = week * 604800.0 + tow
+    path = tmp_path / "e15.rnx"
+    tle_nav.write_rinex_nav(path, e15, t0, t0 + 1800.0, systems="E")
+    lines = path.read_text().split("END OF HEADER")[1].splitlines()
+    starts = [i for i, ln in enumerate(lines) if ln[:1].isalpha()]
+    assert any(lines[i].startswith("E15 2024 07 16 04 00 00") for i in starts)
+    eccentricities = [float(lines[i + 2][23:42]) for i in starts]  # orbit line 2: Cuc, e, Cus, √A
+    assert eccentricities and min(eccentricities) > 0.0, eccentricities
+    engine = Engine(positioning=False)
+    stats = engine.load_rinex_nav(path)
+    assert stats["malformed"] == 0 and stats["Galileo"] == len(eccentricities)
+    rx = np.array(geodetic_to_ecef(35.6595, 139.7005, 40.0))
+    sat = Satrec.twoline2rv(e15[0].line1, e15[0].line2, WGS72)
+    for dt in (0.0, 900.0, 1800.0):  # around the 04:00 set
+        t = t0 + dt
+        (p,) = engine.predict_satellites(int(t // 604800), t % 604800, rx)
+        d = np.linalg.norm(np.asarray(p["pos_m"]) - _light_time_sgp4(sat, t, float(p["range_m"])))
+        assert d < LIMITS_M[2], (dt, d)
+
+
+def test_the_eccentricity_flip_keeps_every_position():
+    """e → −e with M0 + π and ω − π is the same orbit (Kepler's equation solved by E + π)."""
+    rng = np.random.default_rng(3)
+    p = np.array([5440.6, -3e-4, 0.97, 1.1, 2.5, -0.4, 3e-9, -5e-9, 1e-10,
+                  2e-6, -1e-6, 150.0, -300.0, 1e-7, -2e-7])
+    q = tle_nav.positive_eccentricity(p)
+    assert q[1] == 3e-4 and not np.array_equal(q[4:6], p[4:6])
+    tk = rng.uniform(-7200.0, 7200.0, 50)
+    a = tle_nav.kepler_positions(p, tk, 345600.0, 3.986004418e14, OMEGA_E)
+    b = tle_nav.kepler_positions(q, tk, 345600.0, 3.986004418e14, OMEGA_E)
+    assert np.max(np.abs(a - b)) < 1e-6
+    assert tle_nav.positive_eccentricity(q) is q  # e ≥ 0 is left as it is
