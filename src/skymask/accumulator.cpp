@@ -167,6 +167,12 @@ bool Accumulator::begin_epoch(double t_s) {
     n_ = before_ = 0;
     base_s_ = t_s;
     bounds_dirty_ = true;
+    // Nor is the old recording's place this one's: its next fix is the anchor (kept, the old
+    // anchor counted the new place as motion and cleared the new recording a second time).
+    if (have_time_) {
+      have_anchor_ = false;
+      away_count_ = 0;
+    }
   }
   have_time_ = true;
   newest_s_ = t_s;

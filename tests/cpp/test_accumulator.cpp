@@ -90,3 +90,34 @@ TEST_CASE("a_move_with_nothing_stored_is_no_reset") {
   CHECK(acc.motion_resets() == 1);
   CHECK(acc.size() == 0);
 }
+
+TEST_CASE("a_new_recording_is_not_taken_for_motion_from_the_old_ones_place") {
+  // Found in review: time going back cleared the points but kept the old recording's anchor,
+  // so the new place (233 m off in a concatenated log) cleared the new recording again once
+  // motion_confirm fixes had seen it. The stage's order: position, then the epoch.
+  Accumulator acc;
+  AccumulatorParams p;
+  p.window_s = 900.0f;  // motion_confirm as configured by default (3)
+  REQUIRE(acc.configure(p) == Status::Ok);
+  REQUIRE(p.motion_confirm > 1);
+  const double old_place[3] = {0, 0, 0}, new_place[3] = {233, 0, 0};
+  for (int k = 0; k < 5; ++k) {
+    (void)acc.update_position(old_place);
+    REQUIRE(acc.begin_epoch(100.0 + k));
+    REQUIRE(acc.add_point(SkyPoint{10.0f * static_cast<float>(k), 30.0f, true}) == Status::Ok);
+  }
+  for (int k = 0; k < 2 * p.motion_confirm; ++k) {
+    CHECK_FALSE(acc.update_position(new_place));
+    REQUIRE(acc.begin_epoch(static_cast<double>(k)));  // 0 s: earlier than 104 s
+    REQUIRE(acc.add_point(SkyPoint{100.0f + 10.0f * static_cast<float>(k), 30.0f, true}) == Status::Ok);
+  }
+  CHECK(acc.time_resets() == 1);
+  CHECK(acc.motion_resets() == 0);
+  CHECK(acc.size() == static_cast<std::size_t>(2 * p.motion_confirm));
+  // And motion from the new place is still seen.
+  const double moved[3] = {233, 100, 0};
+  bool cleared = false;
+  for (int k = 0; k < p.motion_confirm; ++k) cleared = acc.update_position(moved) || cleared;
+  CHECK(cleared);
+  CHECK(acc.motion_resets() == 1);
+}
