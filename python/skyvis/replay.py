@@ -67,17 +67,19 @@ def is_rinex_obs(source: Any) -> bool:
     return b"RINEX VERSION / TYPE" in head or b"CRINEX VERS" in head
 
 
-def prescan_ephemerides(source: PathLike, engine: Engine) -> Optional[tuple[int, float]]:
+def prescan_ephemerides(source: PathLike, engine: Engine,
+                        stop: Optional[Callable[[], bool]] = None) -> Optional[tuple[int, float]]:
     """First pass over a file: decode only its navigation data and give ``engine`` each
     satellite's first set, so the first epochs can use sets broadcast a little later (as RTKLIB
     does when it converts a log to RINEX navigation before positioning). The first, not the
     last: the store keeps one set per satellite, and a GPS set broadcast two hours later is
     stale at the start; the replay's own decoding moves each satellite on to newer sets.
-    Returns the (week, tow) of the log's first epoch, or None when it has none."""
+    Returns the (week, tow) of the log's first epoch, or None when it has none. ``stop``: as
+    :func:`replay`'s, ends the pass early."""
     scan = Engine(positioning=False)
     first = None
     with open_source(source) as src:
-        while chunk := src.read(CHUNK_SIZE):
+        while not (stop is not None and stop()) and (chunk := src.read(CHUNK_SIZE)):
             epochs = scan.feed(chunk)
             engine.copy_ephemerides_from(scan, missing_only=True)
             first = first or next(((e.week, e.tow) for e in epochs if e.week), None)
@@ -96,6 +98,7 @@ def replay(
     on_error: str = "skip",
     require_frames: bool = True,
     progress: Optional[Callable[[int, Optional[int], Engine], None]] = None,
+    stop: Optional[Callable[[], bool]] = None,
     **engine_options: Any,
 ) -> Iterator[EpochResult]:
     """Yield every epoch of a UBX log (a path, plain or gzip, "-" for stdin, or a binary file
@@ -111,6 +114,9 @@ def replay(
         the damaged frames are lost; "raise" raises ParseError at the first one.
     require_frames: raise SourceError at the end if the input held no UBX frame at all.
     progress: called after every chunk as progress(bytes_done, bytes_total_or_None, engine).
+    stop: called before each chunk (UBX) or epoch (RINEX) is read; once it returns True the
+        replay ends as at the end of the input, so every epoch the engine has counted is still
+        yielded (the CLI's first Ctrl-C).
     engine_options: passed to :class:`Engine` (mode, weighting, elevation_mask_deg, systems, ...)
         when no ``engine`` is given.
     """
@@ -121,8 +127,9 @@ def replay(
         raise ValueError("give either an engine or engine options, not both")
     if prescan not in (None, True, False):
         raise TypeError(f"prescan must be None, True or False, not {prescan!r}")
-    if progress is not None and not callable(progress):
-        raise TypeError(f"progress must be callable, not {type(progress).__name__}")
+    for name, f in (("progress", progress), ("stop", stop)):
+        if f is not None and not callable(f):
+            raise TypeError(f"{name} must be callable, not {type(f).__name__}")
     if isinstance(nav, (str, bytes, os.PathLike)):
         nav = [nav]  # one file
     nav = list(nav or ())
@@ -132,15 +139,15 @@ def replay(
     if isinstance(source, io.TextIOBase):
         raise TypeError("source is a text file object: open the log in binary mode ('rb')")
     engine = engine or Engine(**engine_options)
-    return _replay(source, nav, engine, prescan, on_error, require_frames, progress)
+    return _replay(source, nav, engine, prescan, on_error, require_frames, progress, stop or (lambda: False))
 
 
 def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error: str, require_frames: bool,
-            progress) -> Iterator[EpochResult]:
+            progress, stop: Callable[[], bool]) -> Iterator[EpochResult]:
     """:func:`replay` once its arguments are checked."""
     rinex = is_rinex_obs(source)
     if rinex:
-        yield from _replay_rinex(source, engine, nav, progress)
+        yield from _replay_rinex(source, engine, nav, progress, stop)
         return
     first = None
     rewind = _is_rewindable(source)
@@ -148,7 +155,7 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
         raise ValueError("prescan reads the input twice: not possible for this file object (a pipe or stream)")
     if prescan if prescan is not None else (_is_regular_file(source) or rewind):
         start = source.tell() if rewind else None
-        first = prescan_ephemerides(source, engine)
+        first = prescan_ephemerides(source, engine, stop)
         if start is not None:
             source.seek(start)
     # The store keeps one set per satellite: load the sets nearest the first epoch, then move
@@ -160,7 +167,7 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
     else:
         load_nav_files(Engine(positioning=False), nav, None)  # a bad file fails before the input is read
     with open_source(source) as src:
-        chunks: Iterable[bytes] = iter(lambda: src.read(CHUNK_SIZE), b"")
+        chunks: Iterable[bytes] = iter(lambda: b"" if stop() else src.read(CHUNK_SIZE), b"")
         if nav and centre is None:
             # A stream, or no first pass: read on until the first epoch gives the time to load
             # the sets nearest it (every set would leave each satellite its last of the day),
@@ -197,7 +204,7 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
         if on_error == "raise":
             _check_damage(engine, src.name)
         stats = engine.stats()
-        if require_frames and stats["frames"] == 0:
+        if require_frames and stats["frames"] == 0 and not stop():  # stopped: nothing read yet, perhaps
             raise SourceError(f"no UBX frames in {src.name} ({stats['bytes_in']} bytes read)")
 
 
@@ -220,7 +227,8 @@ def load_nav_files(engine: Engine, nav: Sequence, centre_s: Optional[float]) -> 
 
 
 def _replay_rinex(source: PathLike, engine: Engine, nav: list,
-                  progress: Optional[Callable[[int, Optional[int], Engine], None]]) -> Iterator[EpochResult]:
+                  progress: Optional[Callable[[int, Optional[int], Engine], None]],
+                  stop: Callable[[], bool]) -> Iterator[EpochResult]:
     """RINEX observations through the same engine. The navigation files are loaded with the
     sets nearest the current epoch and reloaded as the epochs move on, so a long file never
     runs out of valid ephemerides."""
@@ -239,6 +247,8 @@ def _replay_rinex(source: PathLike, engine: Engine, nav: list,
             (s for s in (rinex_obs.nav_leap_seconds(p) for p in nav) if s is not None), None)
         try:
             for i, epoch in enumerate(reader):
+                if stop():
+                    break
                 t = epoch.week * 604800.0 + epoch.tow
                 if nav and (centre is None or abs(t - centre) > NAV_RELOAD_S):
                     centre = t + NAV_RELOAD_S / 2

@@ -34,6 +34,7 @@ class SerialStream:
         reconnect_s: float = DEFAULT_RECONNECT_S,
         engine: Optional[Engine] = None,
         on_event: Optional[Callable[[str], None]] = None,
+        stop: Optional[Callable[[], bool]] = None,
     ) -> None:
         self.port = port
         self.baudrate = baudrate
@@ -41,9 +42,10 @@ class SerialStream:
         self.reconnect_s = reconnect_s
         self.engine = engine or Engine()
         self.on_event = on_event or (lambda message: None)
+        self.stop = stop or (lambda: False)
         try:
             self._serial: Optional[serial.SerialBase] = _open(port, baudrate, timeout)
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except (serial.SerialException, OSError, ValueError, OverflowError) as exc:  # Overflow: a huge rate
             raise SourceError(f"cannot open serial port {port}: {exc}") from None
         self.bytes_read = 0
 
@@ -61,13 +63,13 @@ class SerialStream:
                 self._serial = _open(self.port, self.baudrate, self.timeout)
                 self.on_event(f"serial port {self.port} reconnected")
                 return True
-            except (serial.SerialException, OSError, ValueError):
+            except (serial.SerialException, OSError, ValueError, OverflowError):
                 time.sleep(min(_RETRY_PERIOD_S, max(0.0, deadline - time.monotonic())))
         return False
 
     def __iter__(self) -> Iterator[EpochResult]:
         try:
-            while True:
+            while not self.stop():
                 try:
                     chunk = self._serial.read(max(1, self._serial.in_waiting or 1024))
                 except (serial.SerialException, OSError) as exc:
@@ -80,6 +82,7 @@ class SerialStream:
                 if chunk:
                     self.bytes_read += len(chunk)
                     yield from self.engine.feed(chunk)
+            yield from self.engine.flush()
         finally:
             self.close()
 
@@ -92,7 +95,9 @@ def open_serial(
     reconnect_s: float = DEFAULT_RECONNECT_S,
     engine: Optional[Engine] = None,
     on_event: Optional[Callable[[str], None]] = None,
+    stop: Optional[Callable[[], bool]] = None,
 ) -> SerialStream:
     """Open a u-blox receiver on ``port`` (device path, COMn, or a pyserial URL) and return an
-    iterable of EpochResult. Raises SourceError if the port cannot be opened."""
-    return SerialStream(port, baudrate, timeout, reconnect_s, engine, on_event)
+    iterable of EpochResult. Raises SourceError if the port cannot be opened. ``stop``: called
+    before each read; once it returns True the stream ends (the pending epoch flushed)."""
+    return SerialStream(port, baudrate, timeout, reconnect_s, engine, on_event, stop)

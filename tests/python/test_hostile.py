@@ -6,6 +6,7 @@ pyubx2 itself can raise on damaged input, so it cannot be the reference here.
 """
 from __future__ import annotations
 
+import io
 import random
 import subprocess
 import sys
@@ -459,3 +460,41 @@ def test_a_reference_that_covers_no_epoch_leaves_the_plot_as_without_it(tmp_path
     without = run_cli(BUNDLED_LOG, "-q", "--plot", tmp_path / "b")
     assert without.returncode == 0
     assert (tmp_path / "a" / "position.png").read_bytes() == (tmp_path / "b" / "position.png").read_bytes()
+
+
+def test_a_stopped_replay_yields_every_epoch_the_engine_counted():
+    """replay(stop=…) ends as at the end of the input: the rest of the chunk's epochs and the
+    pending one come out, none counted and lost (the CLI's first Ctrl-C)."""
+    data = read_bytes(BUNDLED_LOG) * 4
+    engine, seen = skyvis.Engine(), []
+    for ep in skyvis.replay(io.BytesIO(data), engine=engine, stop=lambda: len(seen) >= 1):
+        seen.append(ep)
+    total = len(list(skyvis.replay(io.BytesIO(data))))
+    assert 1 < len(seen) < total
+    assert len(seen) == engine.stats()["epochs"]
+    with pytest.raises(TypeError, match="stop must be callable"):
+        skyvis.replay(io.BytesIO(data), stop=True)
+
+
+def test_ctrl_c_writes_every_epoch_the_counters_count(tmp_path):
+    """The first SIGINT ends the replay at the next chunk: exit 130, and the JSON lines hold
+    exactly the epochs the counters on stderr report (a KeyboardInterrupt dropped the rest of
+    a 64 KiB chunk's epochs: 291 lines for 317 counted)."""
+    import signal
+    import time
+
+    big = tmp_path / "big.ubx"
+    big.write_bytes(read_bytes(BUNDLED_LOG) * 60)
+    out = tmp_path / "out.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "skyvis.cli.stream", str(big), "-o", str(out), "--no-prescan"],
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120.0
+    while proc.poll() is None and time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 0):
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=120)[1].decode()
+    lines = out.read_text().count("\n")
+    counted = int(next(ln for ln in err.splitlines() if ln.startswith("epochs:")).split()[1].rstrip(","))
+    assert proc.returncode == 130, err
+    assert 0 < lines == counted < 60 * 75
+    assert "Traceback" not in err

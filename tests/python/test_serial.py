@@ -84,6 +84,47 @@ def test_serial_missing_port_is_one_line_error():
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("rate, expected", [("0", "--baudrate must be a positive"),
+                                             ("2147483648", "cannot open serial port")])
+def test_an_impossible_baud_rate_is_one_line_error(rate, expected):
+    """A rate beyond a C int made pyserial raise OverflowError: a traceback and exit 1."""
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", os.ttyname(slave), "--baudrate", rate],
+                              capture_output=True, timeout=30)
+    finally:
+        os.close(slave)
+        os.close(master)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and expected in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_stopped_serial_stream_flushes_its_pending_epoch():
+    """stop=… ends the stream at the next read with the epoch the engine still held."""
+    from skyvis.serial_source import open_serial
+
+    import threading
+
+    data = read_bytes(BUNDLED_LOG)[:20000]  # ~10 epochs
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    # A pty holds ~4 KiB: the writer runs beside the reader.
+    writer = threading.Thread(target=lambda: [os.write(master, data[k:k + 1024]) for k in range(0, len(data), 1024)],
+                              daemon=True)
+    try:
+        seen: list = []
+        stream = open_serial(os.ttyname(slave), timeout=0.2, stop=lambda: len(seen) >= 2)
+        writer.start()
+        for epoch in stream:
+            seen.append(epoch)
+        assert len(seen) == stream.engine.stats()["epochs"] >= 3  # the pending one was flushed
+    finally:
+        writer.join(timeout=10)
+        os.close(slave)
+        os.close(master)
+
+
 def _serial_run(tmp_path, data: bytes, *args) -> list[dict]:
     """The log written at once into a pty; skyvis-stream on the other end until the port goes."""
     master, slave = pty.openpty()

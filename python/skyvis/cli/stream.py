@@ -341,6 +341,8 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
                         (args.reconnect_timeout, "--reconnect-timeout")):
         if given is not None and not serial_mode:
             raise SkyvisError(f"{name} applies to a serial port, not {args.source}")
+    if args.baudrate is not None and args.baudrate <= 0:
+        raise SkyvisError(f"--baudrate must be a positive number of bits per second, not {args.baudrate}")
     if args.timeout is None:
         args.timeout = 1.0
     if args.reconnect_timeout is None:
@@ -351,6 +353,34 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
         args.weighting = "cn0-elevation"
     if args.no_prescan and (serial_mode or args.source == "-" or is_rinex_obs(args.source)):
         raise SkyvisError("--no-prescan applies to a UBX file (streams and RINEX files have no first pass)")
+
+
+class _StopOnInterrupt:
+    """The first Ctrl-C asks the source to end as at the end of its input, so every epoch the
+    engine has already counted is written (a KeyboardInterrupt would drop the rest of a chunk's
+    epochs); a second one interrupts at once. Inert off the main thread (no signal handlers)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = None
+
+    def __enter__(self) -> "_StopOnInterrupt":
+        try:
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        except ValueError:  # not the main thread
+            self._previous = None
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        self.requested = True
+        signal.signal(signal.SIGINT, self._previous)
+
+    def __exit__(self, *exc) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+    def __call__(self) -> bool:
+        return self.requested
 
 
 class _Output:
@@ -503,6 +533,7 @@ def run(args: argparse.Namespace) -> int:
     progress = None
     if not serial_mode and not args.no_progress and args.source != "-" and sys.stderr.isatty():
         progress = Progress()
+    stop = _StopOnInterrupt()
     if serial_mode:
         # A live receiver's epochs are now: the sets nearest the computer's clock (every set
         # would leave sets later than a replayed log's time, which refuse its own as older).
@@ -515,26 +546,29 @@ def run(args: argparse.Namespace) -> int:
         load_nav_files(engine, args.nav, week * 604800.0 + tow)
         epochs = open_serial(
             args.source, args.baudrate or DEFAULT_BAUDRATE, timeout=args.timeout, reconnect_s=args.reconnect_timeout,
-            engine=engine, on_event=lambda msg: sys.stderr.write(f"{PROG}: {msg}\n"),
+            engine=engine, on_event=lambda msg: sys.stderr.write(f"{PROG}: {msg}\n"), stop=stop,
         )
     else:
         epochs = replay(args.source, engine=engine, progress=progress, nav=args.nav,
-                        prescan=False if args.no_prescan else None)
+                        prescan=False if args.no_prescan else None, stop=stop)
     output = _Output(args)
     records: list[dict] = []
     measured_systems: set = set()  # systems with measurements, for the "no ephemeris of X" warning
     code = EXIT_OK
     try:
         try:
-            for epoch in epochs:
-                output.write(epoch)
-                measured_systems.update(int(g) for g in set(epoch.meas["gnss_id"].tolist()))
-                if args.plot:
-                    records.append(epoch_record(epoch))
+            with stop:
+                for epoch in epochs:
+                    output.write(epoch)
+                    measured_systems.update(int(g) for g in set(epoch.meas["gnss_id"].tolist()))
+                    if args.plot:
+                        records.append(epoch_record(epoch))
+            if stop.requested:
+                code = EXIT_INTERRUPTED
         except SerialLost as exc:
             _error(str(exc))
             code = EXIT_LOST
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # the second Ctrl-C
             for epoch in engine.flush():
                 output.write(epoch)
             code = EXIT_INTERRUPTED
