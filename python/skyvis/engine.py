@@ -12,7 +12,7 @@ import numpy as np
 
 from skyvis import _args, _core
 from skyvis.errors import SkyPointSourceError
-from skyvis.gpstime import format_utc, gps_to_utc
+from skyvis.gpstime import format_utc, gps_minus_utc, gps_to_utc
 
 #: numpy dtype of EpochResult.meas (one row per tracked signal).
 MEASUREMENT_DTYPE = _core.measurement_dtype()
@@ -120,12 +120,23 @@ class EpochResult:
         return self.solution["reason"]
 
     @property
+    def utc_leap_s(self) -> Optional[int]:
+        """The GPS − UTC leap second :attr:`time_utc` uses: the receiver's while it marks it
+        valid (RAWX recStat; after a cold start it is the firmware's default until the receiver
+        has read the broadcast one), else the IERS table's for the epoch (known to mid-2026),
+        else None."""
+        if self.leap_s_valid and self.leap_s is not None:
+            return self.leap_s
+        return gps_minus_utc(self.week, self.tow) if self.week else None
+
+    @property
     def time_utc(self) -> Optional[str]:
         """ISO 8601 UTC of the epoch, or None while the receiver has no GPS week (cold start) or
-        the leap second is unknown."""
-        if self.week == 0 or self.leap_s is None:
+        the leap second is unknown (:attr:`utc_leap_s`)."""
+        leap = self.utc_leap_s
+        if self.week == 0 or leap is None:
             return None
-        return format_utc(gps_to_utc(self.week, self.tow, self.leap_s))
+        return format_utc(gps_to_utc(self.week, self.tow, leap))
 
 
 #: Compressed bytes a gzip navigation file is inflated by at a time: damage loses at most the

@@ -123,7 +123,7 @@ def epoch_record(epoch: EpochResult) -> dict:
         "week": epoch.week,
         "tow": epoch.tow,
         "time_utc": epoch.time_utc,
-        "leap_s": epoch.leap_s,
+        "leap_s": epoch.utc_leap_s,
     }
     record.update(solution_fields(epoch))
     record.update({

@@ -15,6 +15,7 @@ import pytest
 from pyubx2 import UBX_PROTOCOL, VALCKSUM, UBXReader
 
 import skyvis
+from skyvis import gpstime
 from skyvis.gpstime import gps_to_utc
 from skyvis.sim.ubx_writer import (RawxMeasurement, UbxLogWriter, frame, gps_to_utc_fields,
                                    nav_pvt, nav_pvt_from_gps, read_sfrbx_frames, rxm_rawx)
@@ -154,6 +155,26 @@ def test_extreme_observables_are_written_exactly():
 
 
 # -- 2. skyvis' own engine decodes the same bytes -----------------------------------------
+
+def test_a_leap_second_the_receiver_flags_invalid_is_not_taken_for_utc():
+    """After a cold start RAWX carries the firmware's default leap second with recStat bit 0
+    clear: UTC then takes GPS − UTC = 18 s (IERS, since 2017) for an epoch the table covers,
+    and is unknown beyond it; a valid flag is the receiver's word."""
+    from skyvis.output import epoch_record
+
+    ms = multi_gnss()
+    for week, leap, valid, expected in ((WEEK, 15, False, 18), (WEEK, 15, True, 15), (2450, 15, False, None)):
+        ep = engine_epoch(rxm_rawx(week, TOW, leap, ms, rec_stat_leap_valid=valid))
+        assert (ep.leap_s, ep.leap_s_valid) == (leap, valid)
+        record = epoch_record(ep)
+        assert record["leap_s"] == ep.utc_leap_s == expected
+        if expected is None:
+            assert ep.time_utc is None and record["time_utc"] is None
+        else:
+            assert ep.time_utc == record["time_utc"] == gpstime.format_utc(gpstime.gps_to_utc(week, TOW, expected))
+    # 2026-04-13 14:28:08 − 18 s (the bundled log's time of week).
+    assert engine_epoch(rxm_rawx(WEEK, TOW, 15, ms, rec_stat_leap_valid=False)).time_utc.startswith("2026-04-13T14:27:50")
+
 
 def test_rawx_round_trips_through_the_engine():
     ms = multi_gnss()
