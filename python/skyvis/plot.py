@@ -438,6 +438,10 @@ def _save(fig, path: Union[str, Path]) -> Path:
     return path
 
 
+#: What :func:`write_plots` writes into its directory.
+PLOT_FILES = ("skyplot.png", "position.png")
+
+
 def write_plots(records: Iterable[dict], out_dir: Union[str, Path], reference: Reference = None,
                 true_skymask: Optional[Sequence[float]] = None) -> list[Path]:
     """Write ``skyplot.png`` (with the last estimated skymask of the records and
@@ -449,5 +453,6 @@ def write_plots(records: Iterable[dict], out_dir: Union[str, Path], reference: R
     if isinstance(reference, (str, Path)):
         reference = load_reference(reference)
     estimated = next((r["skymask"] for r in reversed(records) if r.get("skymask") is not None), None)
-    return [skyplot(records, out / "skyplot.png", skymask=true_skymask, estimated=estimated),
-            position_plot(records, out / "position.png", reference)]
+    sky_png, position_png = (out / name for name in PLOT_FILES)
+    return [skyplot(records, sky_png, skymask=true_skymask, estimated=estimated),
+            position_plot(records, position_png, reference)]

@@ -285,6 +285,11 @@ def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
     (["--format", "nmea", "--skymask-window", "900"], "--skymask-window has no effect on --format nmea"),
     (["--format", "nmea", "--skymask-param", "p=1e-6"], "--skymask-param has no effect on --format nmea"),
     (["--skymask-param", "p=1e-6", "--skymask-param", "p=2e-6"], "--skymask-param p is given twice"),
+    (["--format", "nmea", "--cn0-threshold", "50"], "--cn0-threshold has no effect on --format nmea"),
+    (["--format", "nmea", "--classifier", "svm"], "--classifier svm has no effect on --format nmea"),
+    (["--format", "nmea", "--cn0-threshold-signal", "GPS:L2CL=30"], "--cn0-threshold-signal has no effect"),
+    (["--cn0-threshold-signal", "GPS:L2CL=10", "--cn0-threshold-signal", "gps:l2cl=90"], "GPS:L2CL is given twice"),
+    (["--plot", "@DIR@", "-o", "@SKYPLOT@"], "is the plot skyplot.png of --plot"),
     (["--skymask-param", "min_selected=1e20"], "spline parameters out of range (min_selected=1e+20)"),
     (["--plot", "@DIR@", "--truth", "@LOG@"], "not a simulator truth file (JSON lines): it holds bytes that"),
 ], ids=lambda a: " ".join(a) if isinstance(a, list) else "")
@@ -293,7 +298,8 @@ def test_options_that_would_do_nothing_are_errors(tmp_path, args, message):
     ref.write_text("2300,100,35.0,139.0,40.0\n")
     truth = tmp_path / "t.truth.jsonl"
     truth.write_text('{"skymask": [' + ",".join(["10"] * 360) + "]}\n")
-    places = {"@REF@": ref, "@TRUTH@": truth, "@DIR@": tmp_path, "@LOG@": BUNDLED_LOG}  # a log is not a truth
+    places = {"@REF@": ref, "@TRUTH@": truth, "@DIR@": tmp_path, "@LOG@": BUNDLED_LOG,  # a log is not a truth
+              "@SKYPLOT@": tmp_path / "skyplot.png"}
     args = [str(places.get(a, a)) for a in args]
     proc = run_cli(BUNDLED_LOG, *args)
     _one_clean_error_line(proc)

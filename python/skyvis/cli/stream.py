@@ -22,7 +22,7 @@ from skyvis.cli.progress import Progress
 from skyvis.engine import CLASSIFIERS, MODES, SKYMASK_METHODS, WEIGHTINGS, Engine, systems_mask
 from skyvis.errors import SerialLost, SkyvisError
 from skyvis.output import CsvWriter, JsonLinesWriter, NmeaEpochWriter, SummaryWriter, epoch_record, format_counters
-from skyvis.plot import SYSTEM_LETTERS
+from skyvis.plot import PLOT_FILES, SYSTEM_LETTERS
 from skyvis.replay import is_rinex_obs, replay
 from skyvis.serial_source import DEFAULT_BAUDRATE, DEFAULT_RECONNECT_S, open_serial
 from skyvis.sim.truth import MEDIAN_EPOCHS
@@ -175,6 +175,8 @@ def _signal_thresholds(specs: list[str]) -> dict:
                if _core.gnss_name(g).lower() == gnss.lower() and _core.signal_name(g, k).lower() == sig.lower()]
         if not ids:
             raise SkyvisError(f"--cn0-threshold-signal {spec!r}: no signal {sig!r} of {gnss!r}")
+        if ids[0] in out:  # the last would win silently
+            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: {_core.gnss_name(ids[0][0])}:{_core.signal_name(*ids[0])} is given twice")
         out[ids[0]] = threshold
     return out
 
@@ -278,6 +280,11 @@ def _check_output(args: argparse.Namespace) -> None:
         raise SkyvisError(f"cannot write {args.output}: No such directory {parent}")
     if not os.access(args.output if os.path.exists(args.output) else parent, os.W_OK):
         raise SkyvisError(f"cannot write {args.output}: Permission denied")
+    if args.plot:  # the plots are written after the output, over it
+        for name in PLOT_FILES:
+            if os.path.realpath(args.output) == os.path.realpath(os.path.join(args.plot, name)):
+                raise SkyvisError(f"-o {args.output} is the plot {name} of --plot {args.plot}: "
+                                  "refusing to overwrite it")
     if not os.path.exists(args.output):
         return
     if args.source == "-" and sys.stdin is not None:  # `skyvis-stream - -o log.ubx < log.ubx`
@@ -312,6 +319,13 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
         if given:
             raise SkyvisError(f"{given[0]} has no effect on --format nmea (its sentences carry no skymask): "
                               "add --plot DIR to draw it, or leave it out")
+    if args.format == "nmea" and not args.plot and args.mode != "wls-ne":  # nor LOS/NLOS labels
+        given = [name for name, on in (("--classifier svm", args.classifier == "svm"),
+                                       ("--cn0-threshold", args.cn0_threshold is not None),
+                                       ("--cn0-threshold-signal", bool(args.cn0_threshold_signal))) if on]
+        if given:
+            raise SkyvisError(f"{given[0]} has no effect on --format nmea (its sentences carry no LOS/NLOS labels; "
+                              "they reach the fix only with --mode wls-ne): add --mode wls-ne or --plot DIR, or leave it out")
     if args.classifier == "none":  # the skymask takes the classifier's labels: without, nothing
         given = _skymask_options_given(args)
         if given:
