@@ -21,10 +21,9 @@ Conventions (NMEA 0183 v4.10, QZSS and NavIC as in v4.11):
   L2 CM 5, L2 CL 6, L5 I 7, L5 Q 8; Galileo E5a 1, E5b 2, E1 7; BeiDou B1I 1, B1C 3, B2a 5,
   B2I B; QZSS L1 C/A 1, L1S 4, L2 CM 5, L2 CL 6, L5 I 7, L5 Q 8; GLONASS L1 OF 1, L2 OF 3;
   NavIC L5 A 1). Satellites not tracked go in the group of the system's L1/E1/B1I signal.
-* Altitude: skyvis has only the ellipsoidal height and no geoid model, so GGA's "altitude above
-  mean sea level" carries the **ellipsoidal height** and the geoid separation is written as 0.0.
-  Altitude + separation is therefore the correct WGS-84 height; a consumer that reads the
-  altitude alone as orthometric height is off by the local geoid undulation (up to ±100 m).
+* Altitude: GGA's altitude is above mean sea level, the ellipsoidal height less the EGM96 geoid
+  undulation N (:mod:`skyvis.geoid`, within ~0.5 m of EGM96 itself), and the geoid separation
+  field is N, so altitude + separation is the WGS-84 ellipsoidal height.
 * Epochs without a fix: GGA with quality 0 and empty position fields, RMC status V, GSA with
   navigation mode 1 and no ids, as receivers do. Time fields are empty while UTC is unknown.
 * RMC speed and course are empty: the record has no velocity.
@@ -35,6 +34,8 @@ from __future__ import annotations
 
 import datetime as _dt
 from typing import IO, Iterable, Optional
+
+from skyvis.geoid import undulation_m
 
 #: skyvis system name → (NMEA talker, NMEA 4.10/4.11 system ID, GSV signal ID).
 _SYSTEMS = {
@@ -175,15 +176,17 @@ def _position_talker(system_ids: Iterable[int], talker_mode: str) -> str:
 
 
 def gga(record: dict, talker: str) -> str:
-    """GGA: time, position, quality, satellites used, HDOP, altitude (ellipsoidal, see module)."""
+    """GGA: time, position, quality, satellites used, HDOP, altitude above mean sea level and
+    geoid separation (see module)."""
     t = _hhmmss(_utc(record))
     if _has_fix(record):
         lat, ns = format_lat(record["lat"])
         lon, ew = format_lon(record["lon"])
         h = record.get("height")
+        n = None if h is None else undulation_m(record["lat"], record["lon"])
         fields = [t, lat, ns, lon, ew, "1", f"{int(record.get('nsat_used') or 0):02d}",
-                  _f(record.get("hdop"), ".2f"), _f(h, ".3f"), "" if h is None else "M",
-                  "" if h is None else "0.0", "" if h is None else "M", "", ""]
+                  _f(record.get("hdop"), ".2f"), _f(None if h is None else h - n, ".3f"), "" if h is None else "M",
+                  _f(n, ".3f"), "" if h is None else "M", "", ""]
     else:
         fields = [t, "", "", "", "", "0", "00", "", "", "", "", "", "", ""]
     return sentence(f"{talker}GGA," + ",".join(fields))

@@ -11,6 +11,7 @@ from pynmeagps import VALCKSUM, VALMSGID, NMEAReader
 from pynmeagps.exceptions import NMEAParseError
 from pynmeagps.nmeahelpers import calc_checksum
 
+from skyvis.geoid import undulation_m
 from skyvis.nmea import NmeaWriter, epoch_sentences
 
 VALIDATE = VALCKSUM | VALMSGID  # bad checksums and unknown sentences raise
@@ -117,8 +118,9 @@ def test_gga_and_rmc_position(lat, lon):
     assert gga.quality == 1 and rmc.status == "A"
     assert gga.numSV == r["nsat_used"]
     assert gga.HDOP == pytest.approx(r["hdop"], abs=0.005)
-    assert gga.alt == pytest.approx(r["height"], abs=0.0005)  # ellipsoidal height, see module doc
-    assert gga.sep == 0.0 and gga.altUnit == "M"
+    # Above mean sea level, with the separation that gives the ellipsoidal height back.
+    assert gga.sep == pytest.approx(undulation_m(lat, lon), abs=0.0005)
+    assert gga.alt + gga.sep == pytest.approx(r["height"], abs=0.001) and gga.altUnit == "M" and gga.sepUnit == "M"
 
 
 def test_time_and_date_from_time_utc_with_carry():

@@ -254,7 +254,8 @@ def test_nmea_parses_and_matches_jsonl(streamed_records):
             assert gga.quality == 1 and gga.numSV == r["nsat_used"]
             assert abs(gga.lat - r["lat"]) <= NMEA_LATLON_TOL_DEG
             assert abs(gga.lon - r["lon"]) <= NMEA_LATLON_TOL_DEG
-            assert abs(gga.alt - r["height"]) <= 0.0005 and gga.sep == 0.0  # ellipsoidal height
+            assert abs(gga.alt + gga.sep - r["height"]) <= 0.001  # MSL + separation = ellipsoidal
+            assert 47.0 < gga.sep < 53.0  # EGM96 near Manchester (the receiver's own NAV-PVT: 48.5 m)
             ids = [getattr(m, f"svid_{k:02d}") for m in gsa for k in range(1, 13)]
             assert sum(i != "" for i in ids) == r["nsat_used"]
         else:
