@@ -428,8 +428,9 @@ def _default_title(what: str, records: Sequence[dict]) -> str:
     if not records:
         return f"skyvis {what} (no epochs)"
     first, last = records[0], records[-1]
-    return (f"skyvis {what}: week {first.get('week')} TOW {_num(first.get('tow')):.0f}–"
-            f"{_num(last.get('tow')):.0f} s ({len(records)} epochs)")
+    end = (f"{_num(last.get('tow')):.0f} s" if last.get("week") == first.get("week")
+           else f"week {last.get('week')} TOW {_num(last.get('tow')):.0f} s")  # across a week's end
+    return f"skyvis {what}: week {first.get('week')} TOW {_num(first.get('tow')):.0f}–{end} ({len(records)} epochs)"
 
 
 def _save(fig, path: Union[str, Path]) -> Path:

@@ -266,3 +266,12 @@ def test_write_plots_against_the_ground_truth_file(tmp_path):
     assert [p.name for p in paths] == ["skyplot.png", "position.png"]
     for p in paths:
         check_png(p)
+
+
+def test_a_title_across_a_gps_week_names_both_weeks():
+    from skyvis.plot import _default_title
+
+    one = _default_title("skyplot", [{"week": 2323, "tow": 604680.0}, {"week": 2323, "tow": 604790.0}])
+    assert one == "skyvis skyplot: week 2323 TOW 604680–604790 s (2 epochs)"
+    across = _default_title("skyplot", [{"week": 2323, "tow": 604680.0}, {"week": 2324, "tow": 119.0}])
+    assert across == "skyvis skyplot: week 2323 TOW 604680–week 2324 TOW 119 s (2 epochs)"
