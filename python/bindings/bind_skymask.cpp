@@ -28,15 +28,20 @@ using Bools = py::array_t<bool, py::array::c_style | py::array::forcecast>;
 void check(Status st, const char* what);
 
 /// The points as the estimators take them: normalised (azimuth wrapped, elevation clamped at 0)
-/// and at most SKYVIS_MAX_SKYMASK_POINTS, the engine's capacity.
-std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, const Bools& los) {
+/// and at most SKYVIS_MAX_SKYMASK_POINTS, the engine's capacity; `capped` false for the
+/// accumulator, whose full store keeps each azimuth bin's bounds of any number (and counts).
+std::vector<skymask::SkyPoint> to_points(const Floats& az, const Floats& el, const Bools& los, bool capped = true) {
   if (az.ndim() != 1 || el.ndim() != 1 || los.ndim() != 1 || az.size() != el.size() || az.size() != los.size())
     throw py::value_error("az_deg, el_deg and los must be 1-D arrays of the same length");
+  if (capped && static_cast<std::size_t>(az.size()) > kMaxSkymaskPoints)
+    throw py::value_error("skymask points: " + std::to_string(az.size()) + ", over the core's fixed capacity of " +
+                          std::to_string(kMaxSkymaskPoints) +
+                          " (SKYVIS_MAX_SKYMASK_POINTS); an Accumulator takes more, keeping each azimuth bin's bounds");
   std::vector<skymask::SkyPoint> pts(static_cast<std::size_t>(az.size()));
   for (py::ssize_t i = 0; i < az.size(); ++i) {
     pts[static_cast<std::size_t>(i)] = skymask::SkyPoint{az.data()[i], el.data()[i], los.data()[i]};
   }
-  check(skymask::normalise_points(pts.data(), pts.size(), pts.data(), kMaxSkymaskPoints), "skymask points");
+  check(skymask::normalise_points(pts.data(), pts.size(), pts.data(), pts.size()), "skymask points");
   return pts;
 }
 
@@ -182,7 +187,7 @@ void bind_skymask(py::module_& m) {
       .def(
           "add",
           [](skymask::Accumulator& acc, double t_s, const Floats& az, const Floats& el, const Bools& los) {
-            const auto pts = to_points(az, el, los);
+            const auto pts = to_points(az, el, los, /*capped=*/false);
             check(acc.add(t_s, pts.data(), pts.size()), "skymask accumulator");
           },
           py::arg("t_s"), py::arg("az"), py::arg("el"), py::arg("los"))

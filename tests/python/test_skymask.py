@@ -403,18 +403,19 @@ def test_accumulator_capacity_drops_the_oldest_and_counts():
     assert sorted(acc.points()[0].tolist()) == [float(t) for t in range(10, cap + 10)]
 
 
-def test_full_accumulator_keeps_the_bounds_of_every_bin():
+@pytest.mark.parametrize("per_epoch, epochs", [(200, 60), (2000, 6)])
+def test_full_accumulator_keeps_the_bounds_of_every_bin(per_epoch, epochs):
     """LEO-like load: 200 random points an epoch under a random skyline, 60 epochs (12,000 points
-    into a store of 320). With 3° bins (240 bounds) the store must end holding, in every bin,
-    exactly the lowest LOS and the highest NLOS elevation of the whole stream — computed here
-    from the stream itself."""
+    into a store of 320), or 2,000 in one epoch (more than the store: they were refused). With 3°
+    bins (240 bounds) the store must end holding, in every bin, exactly the lowest LOS and the
+    highest NLOS elevation of the whole stream — computed here from the stream itself."""
     rng = np.random.default_rng(5)
     mask = 20.0 + 25.0 * np.abs(np.sin(np.radians(np.arange(360) * 3.0))) + rng.uniform(0, 10, 360)
     acc = sm.Accumulator(window_s=1e6, min_separation_deg=0.0, boundary_bin_deg=3.0)
     low_los, high_nlos = np.full(120, np.inf), np.full(120, -np.inf)
-    for t in range(60):
-        az = rng.uniform(0, 360, 200)
-        el = np.degrees(np.arcsin(rng.uniform(0, 1, 200)))  # uniform on the hemisphere
+    for t in range(epochs):
+        az = rng.uniform(0, 360, per_epoch)
+        el = np.degrees(np.arcsin(rng.uniform(0, 1, per_epoch)))  # uniform on the hemisphere
         los = el > mask[np.ceil(az).astype(int) % 360 - 1]
         acc.add(float(t), az, el, los)
         # What float32 storage makes of the points, binned as the core does.
