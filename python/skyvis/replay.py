@@ -205,7 +205,8 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
             _check_damage(engine, src.name)
         stats = engine.stats()
         if require_frames and stats["frames"] == 0 and not stop():  # stopped: nothing read yet, perhaps
-            raise SourceError(f"no UBX frames in {src.name} ({stats['bytes_in']} bytes read)")
+            cut = "" if src.cut is None else f" before its gzip stream ends early: {src.cut}"
+            raise SourceError(f"no UBX frames in {src.name} ({stats['bytes_in']} bytes read{cut})")
 
 
 #: RINEX navigation files are reloaded around the epoch time when it moves this far [s].

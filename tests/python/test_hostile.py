@@ -248,6 +248,12 @@ def test_a_cut_gzip_log_keeps_every_complete_frame(tmp_path):
     assert from_cut.returncode == 0 and from_cut.stdout == from_plain.stdout
     assert 40 < len(from_cut.stdout.splitlines()) < 75
     assert b"the gzip stream ends early" in from_cut.stderr
+    # Cut before its first whole frame: the one error line says why there are none.
+    head = tmp_path / "head.ubx.gz"
+    head.write_bytes(packed[:100])
+    for proc in (run_cli(head), run_cli("-", stdin=packed[:100])):
+        _one_clean_error_line(proc)
+        assert b"no UBX frames" in proc.stderr and b"before its gzip stream ends early" in proc.stderr
 
 
 def test_fifo_and_gzip_on_stdin_equal_the_file(tmp_path):
