@@ -3,7 +3,8 @@
 
 The grid (``data/egm96_1deg.i16``, written by tools/make_geoid_grid.py from PROJ's EGM96 15'
 grid) holds EGM96 at every whole degree; bilinear between the nodes it stays within 0.22 m of
-the 15' grid on average (1.7 m at the 99th percentile). Plain Python, no numpy: the NMEA writer
+the 15' grid on average (1.7 m at the 99th percentile, points drawn uniform in latitude and
+longitude; 7.9 m at worst, in the Andes and Himalaya). Plain Python, no numpy: the NMEA writer
 uses it on recorded JSON lines too.
 """
 from __future__ import annotations

@@ -22,8 +22,9 @@ Conventions (NMEA 0183 v4.10, QZSS and NavIC as in v4.11):
   B2I B; QZSS L1 C/A 1, L1S 4, L2 CM 5, L2 CL 6, L5 I 7, L5 Q 8; GLONASS L1 OF 1, L2 OF 3;
   NavIC L5 A 1). Satellites not tracked go in the group of the system's L1/E1/B1I signal.
 * Altitude: GGA's altitude is above mean sea level, the ellipsoidal height less the EGM96 geoid
-  undulation N (:mod:`skyvis.geoid`, within ~0.5 m of EGM96 itself), and the geoid separation
-  field is N, so altitude + separation is the WGS-84 ellipsoidal height.
+  undulation N (:mod:`skyvis.geoid`: EGM96 to 0.2 m on average, up to ~8 m in the Andes and
+  Himalaya), and the geoid separation field is N, so altitude + separation is the WGS-84
+  ellipsoidal height.
 * Epochs without a fix: GGA with quality 0 and empty position fields, RMC status V, GSA with
   navigation mode 1 and no ids, as receivers do. Time fields are empty while UTC is unknown.
 * RMC speed and course are empty: the record has no velocity.

@@ -58,7 +58,7 @@ class SerialStream:
         self.close()
         self.on_event(f"serial port {self.port} lost ({reason}); reconnecting for up to {self.reconnect_s:g} s")
         deadline = time.monotonic() + self.reconnect_s
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not self.stop():
             try:
                 self._serial = _open(self.port, self.baudrate, self.timeout)
                 self.on_event(f"serial port {self.port} reconnected")
@@ -76,6 +76,8 @@ class SerialStream:
                     if self._reconnect(str(exc)):
                         continue
                     yield from self.engine.flush()
+                    if self.stop():  # asked to end while waiting for the port: not a loss
+                        return
                     raise SerialLost(
                         f"serial port {self.port} lost and not back within {self.reconnect_s:g} s"
                     ) from None

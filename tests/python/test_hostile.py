@@ -474,6 +474,27 @@ def test_a_reference_that_covers_no_epoch_leaves_the_plot_as_without_it(tmp_path
     assert (tmp_path / "a" / "position.png").read_bytes() == (tmp_path / "b" / "position.png").read_bytes()
 
 
+def test_an_ignored_sigint_stays_ignored(tmp_path):
+    """A background job of a script runs with SIGINT ignored: the Ctrl-C handling must not
+    take it over (a SIGINT mid-replay, and the run goes on to its end)."""
+    import signal
+    import time
+
+    big = tmp_path / "big.ubx"
+    big.write_bytes(read_bytes(BUNDLED_LOG) * 10)
+    out = tmp_path / "out.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "skyvis.cli.stream", str(big), "-o", str(out), "--no-prescan"],
+                            stderr=subprocess.PIPE, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    deadline = time.monotonic() + 120.0
+    while proc.poll() is None and time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 0):
+        time.sleep(0.02)
+    assert proc.poll() is None  # still replaying when the signal comes
+    proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=120)[1].decode()
+    assert proc.returncode == 0, err
+    assert out.read_text().count("\n") == 10 * 75
+
+
 def test_a_stopped_replay_yields_every_epoch_the_engine_counted():
     """replay(stop=…) ends as at the end of the input: the rest of the chunk's epochs and the
     pending one come out, none counted and lost (the CLI's first Ctrl-C)."""

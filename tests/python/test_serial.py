@@ -76,6 +76,32 @@ def test_serial_pty_same_epochs_as_file_then_loss_is_reported(tmp_path):
     assert live == replayed
 
 
+def test_ctrl_c_while_the_port_is_being_reconnected_ends_the_run(tmp_path):
+    """A first Ctrl-C during the reconnect window ends the run (exit 130) instead of being held
+    until the window runs out and reported as a lost port (exit 1)."""
+    import signal
+
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    cli = subprocess.Popen([sys.executable, "-m", "skyvis.cli.stream", os.ttyname(slave), "--timeout", "0.2",
+                            "--reconnect-timeout", "60", "-o", str(tmp_path / "out.jsonl")],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        time.sleep(1.5)  # let the CLI open the port
+        os.write(master, read_bytes(BUNDLED_LOG)[:3000])
+        time.sleep(0.5)
+        os.close(slave)
+        os.close(master)  # the port goes
+        assert b"reconnecting" in cli.stderr.readline()
+        cli.send_signal(signal.SIGINT)
+        err = cli.communicate(timeout=45)[1].decode()
+    finally:
+        if cli.poll() is None:
+            cli.kill()
+    assert cli.returncode == 130, err
+    assert "not back within" not in err and "Traceback" not in err
+
+
 def test_serial_missing_port_is_one_line_error():
     proc = subprocess.run([sys.executable, "-m", "skyvis.cli.stream", "/dev/ttyDOESNOTEXIST0"],
                           capture_output=True, timeout=30)
@@ -118,7 +144,8 @@ def test_a_stopped_serial_stream_flushes_its_pending_epoch():
         writer.start()
         for epoch in stream:
             seen.append(epoch)
-        assert len(seen) == stream.engine.stats()["epochs"] >= 3  # the pending one was flushed
+        assert len(seen) == stream.engine.stats()["epochs"] >= 3
+        assert stream.engine.flush() == []  # the pending one came out already
     finally:
         writer.join(timeout=10)
         os.close(slave)

@@ -282,7 +282,8 @@ def _check_output(args: argparse.Namespace) -> None:
         raise SkyvisError(f"cannot write {args.output}: Permission denied")
     if args.plot:  # the plots are written after the output, over it
         for name in PLOT_FILES:
-            if os.path.realpath(args.output) == os.path.realpath(os.path.join(args.plot, name)):
+            if os.path.normcase(os.path.realpath(args.output)) == os.path.normcase(
+                    os.path.realpath(os.path.join(args.plot, name))):
                 raise SkyvisError(f"-o {args.output} is the plot {name} of --plot {args.plot}: "
                                   "refusing to overwrite it")
     if not os.path.exists(args.output):
@@ -372,17 +373,21 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
 class _StopOnInterrupt:
     """The first Ctrl-C asks the source to end as at the end of its input, so every epoch the
     engine has already counted is written (a KeyboardInterrupt would drop the rest of a chunk's
-    epochs); a second one interrupts at once. Inert off the main thread (no signal handlers)."""
+    epochs); a second one interrupts at once. Only over Python's own default handler: an ignored
+    SIGINT (a background job of a script) stays ignored, and a host's own handler stays its own;
+    inert off the main thread (no signal handlers there)."""
 
     def __init__(self) -> None:
         self.requested = False
         self._previous = None
 
     def __enter__(self) -> "_StopOnInterrupt":
+        self._previous = None
         try:
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                self._previous = signal.signal(signal.SIGINT, self._handle)
         except ValueError:  # not the main thread
-            self._previous = None
+            pass
         return self
 
     def _handle(self, signum, frame) -> None:
