@@ -91,6 +91,9 @@
 // Receiver clock unknowns of the position solver, one per constellation with its own system time:
 // GPS (and QZSS, which keeps GPS time), GLONASS, Galileo, BeiDou, NavIC and one for any other
 // (solution.hpp ClockSystem). At most 8: the solver reports the systems it used as a uint8 bit mask.
+// Slots are fixed (GPS/QZSS 0, GLONASS 1, Galileo 2, BeiDou 3, NavIC 4, other 5): with fewer, the
+// satellites of the systems beyond are not solved with and are counted in
+// stats().dropped_solve_satellites (e.g. 3 keeps GPS, QZSS, GLONASS and Galileo).
 #ifndef SKYVIS_MAX_CLOCK_SYSTEMS
 #define SKYVIS_MAX_CLOCK_SYSTEMS 6
 #endif

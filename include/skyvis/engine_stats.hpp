@@ -29,7 +29,7 @@ struct EngineStats {
   std::uint64_t dropped_monver_extensions = 0;
   std::uint64_t dropped_sfrbx = 0;         ///< SFRBX with more words than kMaxSfrbxWords
   std::uint64_t dropped_sky_satellites = 0;  ///< satellite-table rows over kMaxSkySatellites
-  std::uint64_t dropped_solve_satellites = 0;  ///< satellites over kMaxSolveSatellites
+  std::uint64_t dropped_solve_satellites = 0;  ///< satellites over kMaxSolveSatellites or kMaxClockSystems
   std::uint64_t dropped_skymask_points = 0;  ///< oldest skymask points dropped at kMaxSkymaskPoints
   /// Skymask points not kept at capacity because stored ones bound the skymask better.
   std::uint64_t thinned_skymask_points = 0;

@@ -46,7 +46,9 @@ struct Solution {
   std::uint16_t nsat_used = 0;
   std::uint16_t candidates = 0;       ///< measurements offered to the solver (ephemeris found)
   std::uint16_t no_ephemeris = 0;     ///< primary-signal measurements without a usable ephemeris
-  std::uint16_t dropped_satellites = 0;  ///< usable satellites over kMaxSolveSatellites, not solved with
+  /// Usable satellites not solved with: over kMaxSolveSatellites, or of a system beyond
+  /// kMaxClockSystems (config.hpp).
+  std::uint16_t dropped_satellites = 0;
   float pdop = 0, hdop = 0, vdop = 0, gdop = 0;
   float residual_rms_m = 0;  ///< post-fit RMS of the used measurements [m]
   float chi2 = 0;            ///< Σ w v² of the used measurements

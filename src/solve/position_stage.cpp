@@ -205,7 +205,14 @@ std::size_t PositionStage::prepare_candidates(const nav::EphemerisStore& eph, co
     c.eph_variance_m2 = ref.glonass != nullptr
                             ? kGlonassEphemerisSigma_m * kGlonassEphemerisSigma_m
                             : ephemeris_variance_m2(*ref.kepler);
-    if (!candidates_.push_back(c)) ++dropped_candidates_;
+    if (!candidates_.push_back(c)) {
+      ++dropped_candidates_;
+    } else if (clock_slot(m.gnss_id) >= kMaxClockSystems) {
+      // No clock unknown for its system in this build (SKYVIS_MAX_CLOCK_SYSTEMS): it keeps its
+      // place in the sky (table, classifier, skymask), the solver refuses it (wls.cpp
+      // measurement_valid), and it is counted here.
+      ++dropped_candidates_;
+    }
   }
   return primaries;
 }

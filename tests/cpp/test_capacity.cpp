@@ -144,3 +144,32 @@ TEST_CASE("navsat_and_monver_over_capacity") {
   skyvis::ubx::RxmSfrbx f;
   CHECK(skyvis::ubx::decode_rxm_sfrbx(sf.data(), static_cast<std::uint16_t>(sf.size()), f) == skyvis::Status::CapacityExceeded);
 }
+
+TEST_CASE("satellites_of_a_system_beyond_the_clock_slots_are_counted") {
+  // Found in review: with SKYVIS_MAX_CLOCK_SYSTEMS below 6 the solver left out Galileo and
+  // BeiDou (slots 2, 3) without a word. This build has 2 slots: GPS/QZSS and GLONASS.
+  static_assert(skyvis::kMaxClockSystems == 2, "built with SKYVIS_MAX_CLOCK_SYSTEMS=2");
+  struct Check final : skyvis::EpochSink {
+    std::uint64_t dropped = 0, beyond = 0, used_beyond = 0;
+    void on_epoch(const skyvis::EpochResult& e) override {
+      dropped += e.solution.dropped_satellites;
+      for (const auto& s : e.sats) {
+        const bool other_clock = s.gnss_id == 2 || s.gnss_id == 3;  // Galileo, BeiDou
+        beyond += other_clock && s.tracked && s.has_ephemeris;
+        used_beyond += other_clock && s.used;
+      }
+    }
+  };
+  skyvis::test::Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  auto engine = std::make_unique<skyvis::Engine>();
+  Check sink;
+  engine->feed(d.data(), d.size(), sink);
+  engine->flush(sink);
+  CHECK(sink.used_beyond == 0);
+  REQUIRE(sink.beyond > 0);
+  // Every tracked Galileo / BeiDou satellite with a usable set is among the dropped (the 8
+  // measurements' candidate list never fills: kMaxSolveSatellites is 8 too).
+  CHECK(sink.dropped == sink.beyond);
+  CHECK(engine->stats().dropped_solve_satellites == sink.dropped);
+}
