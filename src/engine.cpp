@@ -101,12 +101,14 @@ double tow_difference_s(double a, double b) {
 Engine::Engine(const EngineConfig& config, Capacities) : config_(config) {
   // A stage that refuses its settings keeps its defaults, and status() says so.
   const Status position = position_.configure(config.position);
-  classify_.configure(config.classify);
+  const Status classify = classify_.configure(config.classify);
   const Status skymask = set_skymask_config(config.skymask);
   // A NaN or negative tolerance would match no NAV-PVT / NAV-SAT to its epoch: the default stays.
   const bool tolerance_ok = config.epoch_match_tolerance_s >= 0.0 && config.epoch_match_tolerance_s <= 1.0;
   if (!tolerance_ok) config_.epoch_match_tolerance_s = EngineConfig{}.epoch_match_tolerance_s;
-  init_status_ = position == Status::Ok && skymask == Status::Ok && tolerance_ok ? Status::Ok : Status::InvalidArgument;
+  init_status_ = position == Status::Ok && classify == Status::Ok && skymask == Status::Ok && tolerance_ok
+                     ? Status::Ok
+                     : Status::InvalidArgument;
 }
 
 Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {
@@ -119,9 +121,10 @@ Status Engine::set_skymask_config(const skymask::SkymaskConfig& config) {
   return st;
 }
 
-void Engine::set_classify_config(const classify::ClassifyConfig& config) {
-  classify_.configure(config);
-  (void)set_skymask_config(skymask_requested_);  // valid before, so valid now
+Status Engine::set_classify_config(const classify::ClassifyConfig& config) {
+  const Status st = classify_.configure(config);
+  if (st == Status::Ok) (void)set_skymask_config(skymask_requested_);  // valid before, so valid now
+  return st;
 }
 
 Status Engine::feed(const std::uint8_t* data, std::size_t n, EpochSink& sink) {

@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
   for (const auto method : {skyvis::classify::Method::Cn0, skyvis::classify::Method::Svm}) {
     skyvis::classify::ClassifyConfig cfg;
     cfg.method = method;
-    stage->configure(cfg);
+    if (stage->configure(cfg) != skyvis::Status::Ok) return 2;
     double best_us = 1e30;
     int nlos = 0;
     for (int r = 0; r < repeat; ++r) {

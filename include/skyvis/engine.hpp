@@ -62,7 +62,8 @@ class Engine final : private ubx::FrameHandler {
   Engine& operator=(const Engine&) = delete;
 
   /// Ok when the constructor took every setting it was given; InvalidArgument when a stage
-  /// refused its part (positioning or skymask settings, which then keep their defaults).
+  /// refused its part (positioning, classification or skymask settings, which then keep their
+  /// defaults).
   Status status() const { return init_status_; }
 
   /// Scans `n` bytes; calls sink.on_epoch() for every epoch they complete. InvalidArgument
@@ -95,8 +96,9 @@ class Engine final : private ubx::FrameHandler {
   const solve::PositionConfig& position_config() const { return position_.config(); }
   /// Changes the classification settings between epochs. Method::Svm needs set_svm_model():
   /// without a model every label is Unknown and EpochResult::classify_status InvalidArgument.
-  /// A NaN skymask label margin follows the new classifier.
-  void set_classify_config(const classify::ClassifyConfig& config);
+  /// A NaN skymask label margin follows the new classifier. InvalidArgument (nothing changed)
+  /// for settings ClassifyStage::configure refuses.
+  [[nodiscard]] Status set_classify_config(const classify::ClassifyConfig& config);
   const classify::ClassifyConfig& classify_config() const { return classify_.config(); }
   /// Changes the skymask settings between epochs (InvalidArgument: nothing changed).
   /// A NaN label margin becomes the classifier's, now and whenever the classifier changes

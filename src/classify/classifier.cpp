@@ -26,6 +26,16 @@ float ClassifyConfig::threshold_for(std::uint8_t gnss_id, std::uint8_t sig_id) c
   return cn0_threshold_dbhz;
 }
 
+Status ClassifyStage::configure(const ClassifyConfig& config) {
+  const auto cn0_ok = [](float x) { return x >= 0.0f && x <= 100.0f; };  // false for NaN
+  bool ok = (config.method == Method::None || config.method == Method::Cn0 || config.method == Method::Svm) &&
+            cn0_ok(config.cn0_threshold_dbhz) && config.per_signal_count <= kMaxCn0Thresholds;
+  for (std::size_t i = 0; ok && i < config.per_signal_count; ++i) ok = cn0_ok(config.per_signal[i].threshold_dbhz);
+  if (!ok) return Status::InvalidArgument;
+  config_ = config;
+  return Status::Ok;
+}
+
 Status ClassifyStage::set_svm_model(const SvmModelFile& file, SvmParseError& why) {
   why = SvmParseError{};
   const SvmModel& m = file.model;

@@ -144,7 +144,7 @@ TEST_CASE("stage_checks_model_features_and_classes") {
   (void)epoch->sats.push_back(row);
   ClassifyConfig cfg;
   cfg.method = Method::Svm;
-  stage->configure(cfg);
+  REQUIRE(stage->configure(cfg) == Status::Ok);
   REQUIRE(parse(kModel, *f, why) == Status::Ok);
   REQUIRE(stage->set_svm_model(*f, why) == Status::Ok);
   stage->classify(*epoch);
@@ -250,7 +250,7 @@ TEST_CASE("cn0_rule_with_per_signal_thresholds_and_non_tracked") {
   cfg.per_signal[0] = Cn0Threshold{2, 5, 30.0f};  // Galileo E5bQ: 30 dB-Hz
   cfg.per_signal_count = 1;
   auto stage = std::make_unique<ClassifyStage>();
-  stage->configure(cfg);
+  REQUIRE(stage->configure(cfg) == Status::Ok);
   stage->classify(*e);
   stage->label_satellites(*e);
   CHECK(e->meas[0].label == 1);
@@ -263,7 +263,7 @@ TEST_CASE("cn0_rule_with_per_signal_thresholds_and_non_tracked") {
   CHECK(e->sats[2].label == 1);   // paper 000 Table 1: not tracked (from 10° up) = NLOS
   CHECK(e->sats[3].label == -1);  // below 10°: no claim
   cfg.method = Method::None;
-  stage->configure(cfg);
+  REQUIRE(stage->configure(cfg) == Status::Ok);
   stage->classify(*e);
   stage->label_satellites(*e);
   for (const Measurement& m : e->meas) CHECK(m.label == -1);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include "skyvis/engine.hpp"
@@ -146,18 +147,36 @@ TEST_CASE("skymask_label_margin_follows_the_classifier") {
   CHECK(engine->skymask_config().label_margin == skyvis::skymask::kCn0LabelMarginDb);
   skyvis::classify::ClassifyConfig c = engine->classify_config();
   c.method = skyvis::classify::Method::Svm;
-  engine->set_classify_config(c);
+  REQUIRE(engine->set_classify_config(c) == skyvis::Status::Ok);
   CHECK(engine->skymask_config().label_margin == 0.0f);
   c.method = skyvis::classify::Method::Cn0;
-  engine->set_classify_config(c);
+  REQUIRE(engine->set_classify_config(c) == skyvis::Status::Ok);
   CHECK(engine->skymask_config().label_margin == skyvis::skymask::kCn0LabelMarginDb);
   // An explicit margin stays whatever the classifier.
   skyvis::skymask::SkymaskConfig s = engine->skymask_config();
   s.label_margin = 2.0f;
   REQUIRE(engine->set_skymask_config(s) == skyvis::Status::Ok);
   c.method = skyvis::classify::Method::Svm;
-  engine->set_classify_config(c);
+  REQUIRE(engine->set_classify_config(c) == skyvis::Status::Ok);
   CHECK(engine->skymask_config().label_margin == 2.0f);
+  // Settings the classifier cannot use are refused, and nothing changes (found in review: a
+  // NaN threshold left every label Unknown, an unknown method the same, with status Ok).
+  for (const float bad : {std::numeric_limits<float>::quiet_NaN(), -1e30f, 101.0f}) {
+    skyvis::classify::ClassifyConfig b = engine->classify_config();
+    b.cn0_threshold_dbhz = bad;
+    CHECK(engine->set_classify_config(b) == skyvis::Status::InvalidArgument);
+    b = engine->classify_config();
+    b.per_signal_count = 1;
+    b.per_signal[0].threshold_dbhz = bad;
+    CHECK(engine->set_classify_config(b) == skyvis::Status::InvalidArgument);
+  }
+  skyvis::classify::ClassifyConfig b = engine->classify_config();
+  b.method = static_cast<skyvis::classify::Method>(7);
+  CHECK(engine->set_classify_config(b) == skyvis::Status::InvalidArgument);
+  CHECK(engine->classify_config().method == skyvis::classify::Method::Svm);
+  skyvis::EngineConfig ec;
+  ec.classify.cn0_threshold_dbhz = std::numeric_limits<float>::quiet_NaN();
+  CHECK(std::make_unique<skyvis::Engine>(ec)->status() == skyvis::Status::InvalidArgument);
   s.label_margin = -1.0f;
   CHECK(engine->set_skymask_config(s) == skyvis::Status::InvalidArgument);
   CHECK(engine->skymask_config().label_margin == 2.0f);

@@ -36,7 +36,7 @@ bool configure_engine() {
   }
   skyvis::classify::ClassifyConfig classify = g_engine.classify_config();
   classify.method = skyvis::classify::Method::Svm;
-  g_engine.set_classify_config(classify);
+  if (g_engine.set_classify_config(classify) != skyvis::Status::Ok) return false;
   skyvis::solve::PositionConfig position = g_engine.position_config();
   position.mode = skyvis::SolverMode::WlsNe;
   return g_engine.set_position_config(position) == skyvis::Status::Ok;

@@ -53,7 +53,10 @@ struct ClassifyConfig {
 
 class ClassifyStage {
  public:
-  void configure(const ClassifyConfig& config) { config_ = config; }
+  /// InvalidArgument (nothing changed) for a method outside Method, or a threshold (the
+  /// default or a per-signal one) that is not a C/N0 in [0, 100] dB-Hz, or more per-signal
+  /// entries than kMaxCn0Thresholds: a NaN threshold left every label Unknown without a word.
+  [[nodiscard]] Status configure(const ClassifyConfig& config);
   const ClassifyConfig& config() const { return config_; }
 
   /// Takes a parsed model: its features must all be known (features.hpp names) and its
