@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -77,6 +78,31 @@ def test_open_sky_without_noise_replays_to_the_true_point(tmp_path):
     t0 = next(simulator.iter_truth(truth))
     assert all(r["fix"] for r in recs)
     assert abs(recs[0]["lat"] - t0["lat"]) * 111e3 < 0.1 and abs(recs[0]["height"] - t0["height"]) < 0.2
+
+
+@needs_shared
+@pytest.mark.skipif(shutil.which("convbin") is None or shutil.which("rnx2rtkp") is None,
+                    reason="RTKLIB convbin / rnx2rtkp not installed")
+def test_rtklib_reads_the_simulated_log_and_lands_on_the_true_point(tmp_path):
+    """An independent receiver of the simulator's UBX: RTKLIB's convbin decodes its RAWX and
+    SFRBX, and rnx2rtkp's single point solution (broadcast Klobuchar, Saastamoinen) on GPS lands
+    on the truth (measured 0.000 m horizontal and vertical). BeiDou is left out: RTKLIB 2.4.3
+    corrects it with the GPS Klobuchar parameters, where the simulator and the engine use
+    BeiDou's own (BDSA/BDSB; RTKLIB on G + C: 0.23 m horizontal, 1.5 m vertical off)."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    import rtklib_spp
+
+    proc = sim_cli(write_scenario(tmp_path, open_sky_text(30)), "-o", tmp_path, "--no-plots")
+    assert proc.returncode == 0, proc.stderr.decode()
+    obs, nav = rtklib_spp.ubx_to_rinex(tmp_path / "open_exact_A.ubx", tmp_path / "rnx", require_iono=True)
+    rtklib_spp.rnx2rtkp_spp(obs, [nav], tmp_path / "x.pos", systems="G")
+    sol = rtklib_spp.read_pos(tmp_path / "x.pos")
+    truth = [[t["week"], t["tow"], t["lat"], t["lon"], t["height"]]
+             for t in simulator.iter_truth(tmp_path / "open_exact_A.truth.jsonl")]
+    assert len(sol) == len(truth) == 30
+    err = rtklib_spp.horizontal_errors(sol, np.array(truth))
+    assert np.all(np.isfinite(err)) and err.max() < 0.05
+    assert np.max(np.abs(sol[:, 4] - np.array(truth)[:, 4])) < 0.1
 
 
 @needs_shared
