@@ -2,6 +2,7 @@
 """The streaming engine and its per-epoch result."""
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 from dataclasses import dataclass
@@ -64,6 +65,21 @@ def _per_signal_thresholds(thresholds: Optional[dict]) -> list[tuple[int, int, f
             raise ValueError(f"cn0_thresholds: no signal with gnssId {g}, sigId {sig}")
         out.append((g, sig, _args.real(f"cn0_thresholds[{key!r}] [dB-Hz]", value, 0.0, 100.0)))
     return out
+
+
+def _centre(centre: Any) -> tuple[int, float]:
+    """A navigation window's centre as (GPS week, time of week [s]), checked (a NaN loaded every
+    set, leaving each satellite the day's last)."""
+    try:
+        week, tow = centre
+    except (TypeError, ValueError):
+        raise TypeError(f"centre must be (GPS week, time of week [s]), not {_args._show(centre)}") from None
+    return _args.whole("centre week", week, 0, 65535), _args.real("centre time of week [s]", tow, 0.0, 604800.0)
+
+
+def _nav_path(path: Any) -> None:
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise TypeError(f"a RINEX navigation file is a path, not {type(path).__name__} {_args._show(path)}")
 
 
 @dataclass(frozen=True)
@@ -146,6 +162,12 @@ _GZIP_CHUNK = 4096
 
 class Engine:
     """Fixed-memory C++ engine: feed bytes in any chunking, get epochs back.
+
+    One engine is one receiver's stream: the navigation messages it has decoded (ephemerides,
+    group delays, ionosphere and UTC parameters, pages still being assembled), the skymask
+    window and its last fix carry over from one feed() to the next, and counters add up. For
+    another log, take a new Engine (construction is cheap); the same one would let the first
+    log's data into the second (a set dated later than the new log's is kept over them).
 
     >>> eng = Engine()
     >>> epochs = eng.feed(open("log.ubx", "rb").read()) + eng.flush()
@@ -282,6 +304,8 @@ class Engine:
         if label_margin is not None:
             label_margin = _args.real("skymask label margin", label_margin, 0.0)
         window_s = _args.real("skymask window_s", window_s, 0.0, 1e30, hi_open=True)  # the core holds a float
+        if accumulate and "window_s" in accumulate:  # it would be overridden by the window given here
+            raise ValueError("the skymask window is skymask_window_s (window_s here), not skymask_accumulate['window_s']")
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))
@@ -367,14 +391,19 @@ class Engine:
             raise TypeError(f"meas must be a 1-D array of dtype MEASUREMENT_DTYPE, not a {got}")
         week = _args.whole("week", week, 0, 65535)
         tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0)
-        out = self._core.process_measurements(week, tow, np.ascontiguousarray(meas))
+        out = [EpochResult._from_core(d)
+               for d in self._core.process_measurements(week, tow, np.ascontiguousarray(meas))]
         self._check_sky_source()
-        return [EpochResult._from_core(d) for d in out]
+        if out:  # the epoch run (last; a pending UBX epoch comes first) has no leap second of its own
+            out[-1] = dataclasses.replace(out[-1], leap_s=None, leap_s_valid=False)
+        return out
 
     def copy_ephemerides_from(self, other: "Engine", missing_only: bool = False) -> None:
         """Use the ephemerides another engine has decoded (see replay's ``prescan``);
         ``missing_only``: only for satellites and parameters this engine has none of."""
-        self._core.copy_ephemerides_from(other._core, missing_only)
+        if not isinstance(other, Engine):
+            raise TypeError(f"copy_ephemerides_from takes another skyvis.Engine, not {type(other).__name__}")
+        self._core.copy_ephemerides_from(other._core, _args.flag("missing_only", missing_only))
 
     def load_rinex_nav(self, path, centre: Optional[tuple[int, float]] = None, fallback: bool = True) -> dict:
         """Load the ephemerides and ionosphere parameters of a RINEX 3 navigation file; returns
@@ -387,7 +416,8 @@ class Engine:
         Raises SourceError when the file cannot be read or is not RINEX navigation data."""
         from skyvis.errors import SourceError
 
-        week, tow = centre if centre is not None else (0, 0.0)
+        week, tow = _centre(centre) if centre is not None else (0, 0.0)
+        _nav_path(path)
         if os.path.isdir(path):
             raise SourceError(f"{path} is a directory, not a RINEX navigation file")
         try:
@@ -464,8 +494,10 @@ class Engine:
         Returns the satellites filled per system."""
         from skyvis.errors import SourceError
 
+        week, tow = _centre(centre)
+        _nav_path(path)
         try:
-            counts = self._core.load_rinex_nav(self._plain_nav(path), int(centre[0]), float(centre[1]), fallback=True)
+            counts = self._core.load_rinex_nav(self._plain_nav(path), week, tow, fallback=True)
         except ValueError as exc:
             raise SourceError(self._named(exc, path)) from None
         key = os.fspath(path)
@@ -488,7 +520,9 @@ class Engine:
         return self._core.predict_satellites(week, tow, rx.tolist(), systems_mask(systems))
 
     def clear_ephemerides(self) -> None:
-        """Forget every ephemeris (counters are kept)."""
+        """Forget every ephemeris and the ionosphere and UTC parameters (counters are kept;
+        navigation pages still being assembled and the rest of the stream's state are not
+        cleared: a new log wants a new Engine)."""
         self._core.clear_ephemerides()
 
     def ephemeris_count(self) -> dict:

@@ -36,6 +36,8 @@ def _nodes() -> array:
 def undulation_m(lat_deg: float, lon_deg: float) -> float:
     """EGM96 geoid height above the WGS-84 ellipsoid [m] at a geodetic latitude / longitude
     [deg], bilinear in the 1° grid (longitude wraps; latitude beyond ±90° is refused)."""
+    if any(isinstance(v, (str, bytes, bool)) for v in (lat_deg, lon_deg)):
+        raise TypeError(f"latitude and longitude are numbers [deg], not {lat_deg!r}, {lon_deg!r}")
     lat, lon = float(lat_deg), float(lon_deg)
     if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0:
         raise ValueError(f"no geoid height at latitude {lat_deg!r}, longitude {lon_deg!r}")

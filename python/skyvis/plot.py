@@ -443,14 +443,16 @@ def _save(fig, path: Union[str, Path]) -> Path:
 PLOT_FILES = ("skyplot.png", "position.png")
 
 
-def write_plots(records: Iterable[dict], out_dir: Union[str, Path], reference: Reference = None,
+def write_plots(records: Iterable, out_dir: Union[str, Path], reference: Reference = None,
                 true_skymask: Optional[Sequence[float]] = None) -> list[Path]:
     """Write ``skyplot.png`` (with the last estimated skymask of the records and
     ``true_skymask`` when given) and ``position.png`` into ``out_dir`` (created); returns the
-    paths."""
+    paths. ``records``: JSON-lines records (dicts) or the EpochResults of a replay."""
+    from skyvis.output import epoch_record
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    records = list(records)
+    records = [r if isinstance(r, dict) else epoch_record(r) for r in records]
     if isinstance(reference, (str, Path)):
         reference = load_reference(reference)
     estimated = next((r["skymask"] for r in reversed(records) if r.get("skymask") is not None), None)

@@ -20,11 +20,18 @@ CHUNK_SIZE = 1 << 16
 _DAMAGE_COUNTERS = ("bad_checksum", "oversize", "truncated", "malformed_payloads")
 
 
-def _check_damage(engine: Engine, name: str) -> None:
+def _damage(engine: Engine) -> dict:
     stats = engine.stats()
+    return {key: stats[key] for key in _DAMAGE_COUNTERS + ("frames",)}
+
+
+def _check_damage(engine: Engine, name: str, before: dict) -> None:
+    """ParseError for damage in this input: the engine's counters beyond where they stood when
+    its replay began (a reused engine carries an earlier log's)."""
+    now = _damage(engine)
     for key in _DAMAGE_COUNTERS:
-        if stats[key] > 0:
-            raise ParseError(f"{name}: {key.replace('_', ' ')} after {stats['frames']} valid frames")
+        if now[key] > before[key]:
+            raise ParseError(f"{name}: {key.replace('_', ' ')} after {now['frames'] - before['frames']} valid frames")
 
 
 def _is_regular_file(source: Any) -> bool:
@@ -132,12 +139,25 @@ def replay(
             raise TypeError(f"{name} must be callable, not {type(f).__name__}")
     if isinstance(nav, (str, bytes, os.PathLike)):
         nav = [nav]  # one file
-    nav = list(nav or ())
+    try:
+        nav = list(nav or ())
+    except TypeError:
+        raise TypeError(f"nav must be a RINEX navigation file path or a list of them, not {type(nav).__name__} "
+                        f"{nav!r}") from None
     for path in nav:
         if not isinstance(path, (str, bytes, os.PathLike)):
             raise TypeError(f"nav must be RINEX navigation file paths, not {type(path).__name__} {path!r}")
     if isinstance(source, io.TextIOBase):
         raise TypeError("source is a text file object: open the log in binary mode ('rb')")
+    if isinstance(source, bytes) and (b"\0" in source or len(source) > 4096):
+        raise TypeError("source is the bytes of a log, not a path: pass io.BytesIO(data), or Engine.feed(data)")
+    if not (isinstance(source, (str, bytes, os.PathLike)) or hasattr(source, "read")):
+        raise TypeError(f"source must be a path, '-' (stdin) or a binary file object, not {type(source).__name__} "
+                        f"{source!r}")
+    if prescan and hasattr(source, "read") and not _is_rewindable(source):
+        raise ValueError("prescan reads the input twice: not possible for this file object (a pipe or stream)")
+    if engine is not None and not isinstance(engine, Engine):
+        raise TypeError(f"engine must be a skyvis.Engine, not {type(engine).__name__}")
     engine = engine or Engine(**engine_options)
     return _replay(source, nav, engine, prescan, on_error, require_frames, progress, stop or (lambda: False))
 
@@ -149,10 +169,21 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
     if rinex:
         yield from _replay_rinex(source, engine, nav, progress, stop)
         return
+    try:
+        yield from _replay_ubx(source, nav, engine, prescan, on_error, require_frames, progress, stop)
+    except (GeneratorExit, ParseError):
+        # Closed early (a break) or refused (on_error="raise"): end the stream as at its end, so
+        # neither its pending epoch nor a frame it was cut in reaches the engine's next input.
+        # (A KeyboardInterrupt leaves them: the CLI writes the pending epoch.)
+        engine.flush()
+        raise
+
+
+def _replay_ubx(source, nav: list, engine: Engine, prescan: Optional[bool], on_error: str, require_frames: bool,
+                progress, stop: Callable[[], bool]) -> Iterator[EpochResult]:
     first = None
+    before = _damage(engine)
     rewind = _is_rewindable(source)
-    if prescan and hasattr(source, "read") and not rewind:
-        raise ValueError("prescan reads the input twice: not possible for this file object (a pipe or stream)")
     if prescan if prescan is not None else (_is_regular_file(source) or rewind):
         start = source.tell() if rewind else None
         first = prescan_ephemerides(source, engine, stop)
@@ -187,7 +218,7 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
         for chunk in chunks:
             epochs = engine.feed(chunk)
             if on_error == "raise":
-                _check_damage(engine, src.name)
+                _check_damage(engine, src.name, before)
             if progress is not None:
                 progress(src.position() or 0, src.size, engine)
             yield from epochs
@@ -202,7 +233,7 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
             if on_error == "raise":
                 raise ParseError(f"{src.name}: the gzip stream ends early ({src.cut})")
         if on_error == "raise":
-            _check_damage(engine, src.name)
+            _check_damage(engine, src.name, before)
         stats = engine.stats()
         if require_frames and stats["frames"] == 0 and not stop():  # stopped: nothing read yet, perhaps
             cut = "" if src.cut is None else f" before its gzip stream ends early: {src.cut}"

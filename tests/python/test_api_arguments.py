@@ -3,6 +3,8 @@
 argument, instead of a deep numpy or binding error, a silent cast, or a wrong result."""
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -30,6 +32,7 @@ from skyvis.errors import SkyPointSourceError
     (dict(skymask_params=[1]), TypeError, "skymask_params"),
     (dict(skymask_params="p=3e-5"), TypeError, "skymask_params"),  # not read as the parameters -, 3, 5, =, e
     (dict(skymask_accumulate=[1]), TypeError, "skymask_accumulate"),
+    (dict(skymask_window_s=10, skymask_accumulate={"window_s": 5}), ValueError, "skymask_window_s"),  # one window
     (dict(skymask_params={"min_selected": 2**31}), ValueError, "min_selected"),  # beyond a C++ int
 ])
 def test_engine_options(kwargs, error, named):
@@ -52,6 +55,15 @@ def test_process_measurements_takes_only_its_dtype():
     with pytest.raises(ValueError, match="week"):
         eng.process_measurements(-5, 10.0, np.zeros(0, dtype=MEASUREMENT_DTYPE))
     assert eng.stats()["epochs"] == 0
+
+
+def test_an_epoch_from_elsewhere_has_no_leap_second_of_its_own():
+    """Found in review: process_measurements gave leap_s 0 where EpochResult documents None for
+    unknown; UTC then takes the IERS table's (18 s in 2026-04)."""
+    first = next(iter(skyvis.replay(BUNDLED_LOG)))
+    (e,) = skyvis.Engine().process_measurements(first.week, first.tow, first.meas)
+    assert e.leap_s is None and not e.leap_s_valid
+    assert e.utc_leap_s == 18 and e.time_utc == first.time_utc
 
 
 @pytest.mark.parametrize("data", ["abc", None, [1, 2], np.zeros(4, np.int16)])
@@ -89,6 +101,45 @@ def test_replay_checks_its_arguments_at_the_call():
         skyvis.replay(open(BUNDLED_LOG, encoding="latin-1"))
     with pytest.raises(TypeError, match="nav"):
         skyvis.replay(BUNDLED_LOG, nav=[3])
+    # Found in review: these failed only at the first next(), in words that named nothing.
+    for kwargs, error, named in ((dict(source=None), TypeError, "source must be a path"),
+                                 (dict(source=5), TypeError, "source must be a path"),
+                                 (dict(source=bytearray(b"x")), TypeError, "source must be a path"),
+                                 (dict(source=BUNDLED_LOG.read_bytes()), TypeError, "the bytes of a log"),
+                                 (dict(source=BUNDLED_LOG, engine=5), TypeError, "engine must be"),
+                                 (dict(source=BUNDLED_LOG, nav=5), TypeError, "nav must be"),
+                                 (dict(source=_Pipe(), prescan=True), ValueError, "prescan reads the input twice")):
+        with pytest.raises(error, match=named):
+            skyvis.replay(**kwargs)
+
+
+class _Pipe(io.RawIOBase):
+    """A stream that cannot be read twice."""
+
+    def readable(self):
+        return True
+
+    def readinto(self, b):
+        return 0
+
+
+def test_navigation_window_centres_and_paths_are_checked():
+    """Found in review: a NaN time of week loaded every set (each satellite the day's last)."""
+    nav = ROOT.parent / "shared" / "data" / "rinex" / "hk_tst_2019_urban_drive" / "hksc1180.19n"
+    if not nav.exists():
+        pytest.skip("../shared/data absent")
+    eng = skyvis.Engine()
+    for centre, error, named in (((2051, float("nan")), ValueError, "time of week"), (("a", "b"), TypeError, "week"),
+                                 (5, TypeError, "centre must be"), ((2051, 1e6), ValueError, "time of week")):
+        with pytest.raises(error, match=named):
+            eng.load_rinex_nav(nav, centre=centre)
+        with pytest.raises(error, match=named):
+            eng.fill_from_rinex_nav(nav, centre)
+    with pytest.raises(TypeError, match="is a path"):
+        eng.load_rinex_nav(5)
+    with pytest.raises(TypeError, match="another skyvis.Engine"):
+        eng.copy_ephemerides_from(5)
+    assert eng.load_rinex_nav(nav, centre=(2051, 46000.0))["GPS"] > 0
 
 
 def test_replay_takes_one_navigation_file_as_a_path():

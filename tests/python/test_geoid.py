@@ -48,3 +48,5 @@ def test_poles_and_bad_positions():
     for lat, lon in ((90.5, 0.0), (math.nan, 0.0), (0.0, math.inf)):
         with pytest.raises(ValueError):
             undulation_m(lat, lon)
+    with pytest.raises(TypeError, match="numbers"):
+        undulation_m("53", 0.0)  # as skyvis.skymask refuses text for angles

@@ -495,6 +495,25 @@ def test_an_ignored_sigint_stays_ignored(tmp_path):
     assert out.read_text().count("\n") == 10 * 75
 
 
+def test_a_replay_closed_early_leaves_its_engine_ready_for_the_next():
+    """Found in review: after a break, the engine still held the log's pending epoch and the
+    frame it was cut in, so the next replay on it began with an epoch of the first and a bad
+    checksum (and on_error="raise" raised on a clean file). Damage is counted per replay."""
+    engine = skyvis.Engine()
+    for n, _ in enumerate(skyvis.replay(BUNDLED_LOG, engine=engine)):
+        if n == 4:
+            break
+    again = list(skyvis.replay(BUNDLED_LOG, engine=engine, on_error="raise"))
+    fresh = list(skyvis.replay(BUNDLED_LOG))
+    assert [e.tow for e in again] == [e.tow for e in fresh]
+    assert engine.stats()["bad_checksum"] == 0
+    damaged = bytearray(read_bytes(BUNDLED_LOG))
+    damaged[5000] ^= 0xFF
+    with pytest.raises(skyvis.ParseError):
+        list(skyvis.replay(io.BytesIO(bytes(damaged)), engine=engine, on_error="raise"))
+    list(skyvis.replay(BUNDLED_LOG, engine=engine, on_error="raise"))  # the earlier damage is not this log's
+
+
 def test_a_stopped_replay_yields_every_epoch_the_engine_counted():
     """replay(stop=…) ends as at the end of the input: the rest of the chunk's epochs and the
     pending one come out, none counted and lost (the CLI's first Ctrl-C)."""

@@ -7,8 +7,9 @@ import struct
 
 import numpy as np
 import pytest
-from conftest import SHARED
+from conftest import BUNDLED_LOG, SHARED
 
+import skyvis
 from skyvis.geodesy import geodetic_to_enu
 from skyvis.plot import (
     enu_errors,
@@ -266,6 +267,15 @@ def test_write_plots_against_the_ground_truth_file(tmp_path):
     assert [p.name for p in paths] == ["skyplot.png", "position.png"]
     for p in paths:
         check_png(p)
+
+
+def test_write_plots_takes_a_replays_epochs(tmp_path):
+    """The README's example: the EpochResults of a replay, not only JSON-lines records."""
+    from skyvis.plot import write_plots
+
+    paths = write_plots(skyvis.replay(BUNDLED_LOG), tmp_path)
+    assert [p.name for p in paths] == ["skyplot.png", "position.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
 
 def test_a_title_across_a_gps_week_names_both_weeks():
