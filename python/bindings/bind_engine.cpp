@@ -296,6 +296,18 @@ py::list to_list(CollectingSink& sink) {
 }  // namespace
 
 /// Satellites of u-blox gnssId `gnss` with a stored ephemeris set.
+/// True when `from` holds a set for a satellite `to` has none for.
+bool adds_satellites(const nav::EphemerisStore& from, const nav::EphemerisStore& to) {
+  for (const std::uint8_t gnss : {0, 2, 3, 5, 6})
+    for (int sv = 1; sv < 64; ++sv) {
+      const auto s = static_cast<std::uint8_t>(sv);
+      const bool has = gnss == 6 ? from.latest_glonass(s) != nullptr : from.latest(gnss, s) != nullptr;
+      const bool lacks = gnss == 6 ? to.latest_glonass(s) == nullptr : to.latest(gnss, s) == nullptr;
+      if (has && lacks) return true;
+    }
+  return false;
+}
+
 int stored_sets(const nav::EphemerisStore& store, std::uint8_t gnss) {
   int n = 0;
   for (int sv = 1; sv < 64; ++sv) {
@@ -446,8 +458,10 @@ void bind_engine(py::module_& m) {
             }
             // Fallback (after every file's own window): a satellite still without a set takes
             // one within its age limit, less the 10-min reload step, from the narrowest ring
-            // that has one (quarters of the limit), so the nearest set to within a quarter, not
-            // the newest; a short log's convbin file holds only the sets it heard.
+            // that has one (twelfths of the limit: 29 min for BeiDou, 9 min for GPS), so the
+            // nearest set to within a ring, not the newest (quarters had let a BeiDou set 4.0 h
+            // away win over one 2.9 h away, where RTKLIB takes the nearest); a short log's
+            // convbin file holds only the sets it heard.
             const nav::EphemerisLimits lim;
             const double limit[nav::kNumNavSystems] = {lim.gps_min_half_fit_s, lim.qzss_min_half_fit_s,
                                                        lim.galileo_max_age_s, lim.beidou_max_age_s,
@@ -456,13 +470,18 @@ void bind_engine(py::module_& m) {
             const auto count = [](const nav::EphemerisStore& e, std::size_t sys) { return stored_sets(e, kGnss[sys]); };
             int before[nav::kNumNavSystems];
             for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) before[i] = count(self.ephemerides(), i);
-            auto scratch = std::make_unique<nav::EphemerisStore>();
-            for (int quarter = 1; quarter <= 4; ++quarter) {
+            auto widest = std::make_unique<nav::EphemerisStore>(), scratch = std::make_unique<nav::EphemerisStore>();
+            constexpr int kRings = 12;
+            const auto load_ring = [&](int k, nav::EphemerisStore& into) {
               nav::RinexNavOptions ring = opt;
               for (std::size_t i = 0; i < nav::kNumNavSystems; ++i)
-                ring.half_width_s[i] = std::max(0.0, limit[i] - 600.0) * quarter / 4.0;
-              scratch->clear();
-              check(nav::load_rinex_nav_file(path.c_str(), *scratch, &st, ring), st);
+                ring.half_width_s[i] = std::max(0.0, limit[i] - 600.0) * k / kRings;
+              into.clear();
+              check(nav::load_rinex_nav_file(path.c_str(), into, &st, ring), st);
+            };
+            load_ring(kRings, *widest);  // what the fallback could fill at all: often nothing
+            for (int k = 1; k <= kRings && adds_satellites(*widest, self.ephemerides()); ++k) {
+              load_ring(k, *scratch);
               self.ephemerides().copy_missing_sets_from(*scratch);
             }
             for (std::size_t i = 0; i < nav::kNumNavSystems; ++i) d[kNames[i]] = count(self.ephemerides(), i) - before[i];

@@ -826,3 +826,35 @@ def test_leap_second_table_at_its_steps():
         assert gps_minus_utc(*utc_to_gps(step - dt.timedelta(seconds=1), before)) == before
         assert gps_minus_utc(*utc_to_gps(step, after)) == after
     assert gps_minus_utc(0, 100.0) == 0
+
+
+def test_the_fallback_takes_the_nearest_set_not_the_newest_of_a_wide_ring(tmp_path):
+    """Found in review (the simulator's pseudoranges against RTKLIB's): with the fallback's
+    rings a quarter of BeiDou's 6 h age limit wide, C28's set 3.9 h from the centre beat the
+    one 2.9 h from it (the newest of the ring), 9 m apart in range, where RTKLIB takes the
+    nearest. HKSC logged C28's sets only from 15:00 BDT on 2019-04-28."""
+    bds = SHARED / "rinex" / "hk_tst_2019_urban_drive" / "hksc1180.19b"
+    if not bds.exists():
+        pytest.skip("../shared/data absent")
+    header, body = bds.read_text().split("END OF HEADER\n")
+    lines = body.splitlines()
+    records = {lines[i][4:17]: "\n".join(lines[i:i + 8]) for i in range(len(lines)) if lines[i].startswith("C28 ")}
+    sets = {hour: records[f"2019 04 28 {hour}"] for hour in ("15", "16", "17")}
+
+    def nav_file(name, hours):
+        path = tmp_path / name
+        path.write_text(header + "END OF HEADER\n" + "\n".join(sets[h] for h in hours) + "\n")
+        return path
+
+    week, tow = 2051, 12 * 3600 + 5 * 60.0  # 2019-04-28 12:05 GPST (a Sunday: day 0 of week 2051)
+    rx = np.array([-2418000.0, 5386000.0, 2404000.0])  # Hong Kong
+
+    def c28(path):
+        eng = skyvis.Engine(positioning=False)
+        assert eng.load_rinex_nav(path, centre=(week, tow))["BeiDou"] == 1  # by the fallback
+        (p,) = [p for p in eng.predict_satellites(week, tow, rx) if p["gnss_id"] == 3 and p["sv_id"] == 28]
+        return np.asarray(p["pos_m"])
+
+    nearest, next_one = c28(nav_file("15.rnx", ["15"])), c28(nav_file("16.rnx", ["16"]))
+    assert np.linalg.norm(nearest - next_one) > 1.0  # the two sets put C28 apart
+    assert np.linalg.norm(c28(nav_file("all.rnx", ["15", "16", "17"])) - nearest) < 1e-6
