@@ -222,6 +222,7 @@ def _canyon(sc="", h="1", name="'A'", more=""):
 
 BAD += [
     ("seed text", _canyon(sc="seed='abc'\n"), "seed must be an integer"),
+    ("no epoch", _canyon(sc="duration_s=1\nrate_hz=0.1\n"), "gives no epoch"),  # it wrote empty files, exit 0
     ("seed float", _canyon(sc="seed=1.7\n"), "seed must be an integer"),
     ("name with a slash", _canyon(sc="name='a/b'\n"), "names the output files"),
     ("point name escaping -o", _canyon(name="'../../x'"), "names the output files"),
@@ -383,7 +384,7 @@ def test_drive_moves_along_the_waypoints(tmp_path):
     if not BUILDINGS.exists():
         pytest.skip("../shared/data/buildings absent")
     text = (SCENARIOS / "shibuya_drive.toml").read_text().replace("../../shared", str(SHARED.parent)).replace(
-        "duration_s = 78", "duration_s = 30")
+        "duration_s = 78", "duration_s = 30") + "\n[output]\nnav_pvt = true\n"
     assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
     truth = list(simulator.iter_truth(tmp_path / "shibuya_drive_drive.truth.jsonl"))
     assert len(truth) == 30
@@ -401,6 +402,25 @@ def test_drive_moves_along_the_waypoints(tmp_path):
         got = pymap3d.geodetic2enu(t["lat"], t["lon"], 0.0, lat0, lon0, 0.0)[:2]
         assert math.dist(want, got) < 0.05, k
     assert len({tuple(t["skymask"][:5]) for t in truth}) > 1  # the skyline changes along the street
+    # The NAV-PVT truth (pyubx2's decode) moves too: 5 m/s along the polyline's heading (found in
+    # review: it said 0 m/s, heading 0).
+    import io
+
+    from pyubx2 import UBX_PROTOCOL, UBXReader
+
+    data = (tmp_path / "shibuya_drive_drive.ubx").read_bytes()
+    pvts = [p for _r, p in UBXReader(io.BytesIO(data), protfilter=UBX_PROTOCOL) if p.identity == "NAV-PVT"]
+    assert len(pvts) == 30
+    corners, checked = cum[1:-1], 0
+    for k, p in enumerate(pvts[1:-1], start=1):
+        if np.min(np.abs(corners - 5.0 * k), initial=np.inf) < 5.0:  # within a second of a turn
+            continue
+        checked += 1
+        a, b = ([np.interp(5.0 * j, cum, xy[:, i]) for i in range(2)] for j in (k - 0.1, k + 0.1))
+        heading = math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])) % 360.0
+        assert abs(p.gSpeed / 1000.0 - 5.0) < 0.05, k
+        assert abs((p.headMot - heading + 180.0) % 360.0 - 180.0) < 1.0, k
+    assert checked > 20
 
 
 @needs_shared

@@ -351,10 +351,15 @@ def load(path: Union[str, Path]) -> Scenario:
         signal = SignalParams.from_dict(_table(doc, "signal", "top level"))
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"[signal] {exc}") from None
+    duration_s = _num(sc, "duration_s", "scenario", 60.0, 1.0, 86400.0)
+    rate_hz = _num(sc, "rate_hz", "scenario", 1.0, 0.1, 20.0)
+    if round(duration_s * rate_hz) < 1:  # the simulator's epoch count
+        raise ScenarioError(f"[scenario] duration_s = {duration_s:g} at rate_hz = {rate_hz:g} gives no epoch "
+                            f"(at least {1.0 / rate_hz:g} s at this rate)")
     return Scenario(
         path=path, name=name, ephemeris=ephemeris, start=start,
-        duration_s=_num(sc, "duration_s", "scenario", 60.0, 1.0, 86400.0),
-        rate_hz=_num(sc, "rate_hz", "scenario", 1.0, 0.1, 20.0), systems=systems.upper(),
+        duration_s=duration_s,
+        rate_hz=rate_hz, systems=systems.upper(),
         seed=_int(sc, "seed", "scenario", 1, 0, 2**63 - 1), city=city, points=points, trajectory=trajectory,
         clock_bias_s=_num(receiver, "clock_bias_s", "receiver", 1e-4, -1e-3, 1e-3),
         clock_drift_s_s=_num(receiver, "clock_drift_s_s", "receiver", 2e-8, -1e-5, 1e-5),

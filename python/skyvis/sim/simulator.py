@@ -264,8 +264,12 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             tag_week, tag_tow = int(t_tag // WEEK_S), t_tag % WEEK_S
             writer.write_rawx(tag_week, tag_tow, LEAP_S, rows)
             if scenario.nav_pvt:  # the receiver's own fix: here the truth, as a perfect receiver
+                vel_ned = (0.0, 0.0, 0.0)
+                if enu_around is not None:  # the track's velocity (the city's ENU ≈ the local frame)
+                    v = (np.asarray(enu_around[0]) - np.asarray(enu_around[1])) / (2.0 * DELAY_RATE_STEP_S)
+                    vel_ned = (float(v[1]), float(v[0]), float(-v[2]))
                 writer.write_nav_pvt_from_gps(tag_week, tag_tow, LEAP_S, lat, lon, h, num_sv=len(rows),
-                                              h_acc_m=0.01, v_acc_m=0.01, pdop=1.0)
+                                              h_acc_m=0.01, v_acc_m=0.01, pdop=1.0, vel_ned_m_s=vel_ned)
             leo_rows, t_leo = [], None
             if leo is not None:
                 t_leo = t_true if scenario.tle_time_s is None else scenario.tle_time_s + (t_true - t0)
