@@ -102,6 +102,28 @@ def test_box_straddling_north_is_continuous_across_360():
     assert mask[0] == pytest.approx(mask[358])  # 1° and 359° are mirror images
 
 
+def test_the_skyline_is_cast_at_exactly_the_azimuth_asked():
+    """Found in review: satellites were judged against the 1° skymask sample beside them, which
+    can lie across a building's edge. Here the box's east edge is at azimuth 179.5° from the
+    receiver (x = 20·tan 0.5°): a satellite at 179.6° is in front of the building, at 179.4°
+    clear of it, while the 180° sample (element 179), which the rule read for 179.4°, says
+    building."""
+    x_edge = 20.0 * math.tan(math.radians(0.5))
+    city = City.from_prisms([([(-10, -20), (x_edge, -20), (x_edge, -35), (-10, -35)], 0.0, 20.0)])
+    az = np.array([179.4, 179.6, 180.0, 200.0, 10.0, 179.6 - 360.0])
+    sky = city.skyline_enu(0.0, 0.0, az, 1.5)
+    # The front face y = −20 m, 18.5 m above the receiver: along azimuth a it is met at
+    # x = −20·tan a, 20 / |cos a| away.
+    x = -20.0 * np.tan(np.radians(az))
+    hits = (np.cos(np.radians(az)) < 0) & (x >= -10.0) & (x <= x_edge)
+    front = np.degrees(np.arctan(18.5 * np.abs(np.cos(np.radians(az))) / 20.0))
+    assert np.allclose(sky, np.where(hits, front, 0.0), atol=1e-9)
+    assert sky[0] == 0.0 and sky[1] > 40.0 and sky[5] == pytest.approx(sky[1])  # either side; wrapped
+    mask = city.skymask_enu(0.0, 0.0, 1.5)
+    assert mask[179] == pytest.approx(sky[2]) and mask[179] > 40.0  # what 179.4° was judged by
+    assert np.allclose(city.skyline_enu(0.0, 0.0, np.arange(1.0, 361.0), 1.5), mask, atol=1e-9)
+
+
 def test_slab_overhead_beside_and_inside():
     deck = ([(-50, -4), (50, -4), (50, 4), (-50, 4)], 6.0, 7.0)  # 8 m wide walkway, 6–7 m up
     city = City.from_prisms([deck])

@@ -56,6 +56,17 @@ _SIN_AZ = np.sin(np.radians(_AZ_DEG))
 _COS_AZ = np.cos(np.radians(_AZ_DEG))
 
 
+def _ray_elevation_deg(ux, uy, ax, ay, bx, by, za, zb) -> np.ndarray:
+    """Elevation [deg] of the top of edge A→B (heights za, zb above the receiver) where the
+    horizontal ray along (ux, uy) = (sin az, cos az) from the receiver meets it."""
+    dx, dy = bx - ax, by - ay
+    # Ray t·u meets edge A + s·D: s = (A × u) / (u × D).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip((ax * uy - ay * ux) / (ux * dy - uy * dx), 0.0, 1.0)
+    s = np.nan_to_num(s, nan=0.0)
+    return np.degrees(np.arctan2(za + s * (zb - za), np.hypot(ax + s * dx, ay + s * dy)))
+
+
 def sky_visibility(mask_deg) -> float:
     """Sky visibility in [0, 1] of a 360-bin skymask [deg]: Σ (90° − boundary) / (90°·360°).
 
@@ -483,29 +494,10 @@ class City:
 
     def skymask_enu(self, east_m: float, north_m: float, height_above_ground_m: float = 1.5) -> np.ndarray:
         """Skymask [deg], shape (360,), of a receiver at city-frame east/north [m]."""
-        x0, y0 = float(east_m), float(north_m)
-        if not all(math.isfinite(v) for v in (x0, y0, float(height_above_ground_m))):
-            raise ValueError(f"receiver position must be finite, not east {east_m}, north {north_m}, "
-                             f"height {height_above_ground_m}")
-        z0 = self.ground_height_m(x0, y0) + float(height_above_ground_m)
-        if self._covered(x0, y0, z0):
+        edges = self._horizon_edges(east_m, north_m, height_above_ground_m)
+        if edges is None:
             return np.full(SKYMASK_BINS, 90.0)
-
-        ax, ay = self._m_x0 - x0, self._m_y0 - y0
-        bx, by = self._m_x1 - x0, self._m_y1 - y0
-        cross = ax * by - ay * bx  # < 0: the edge runs clockwise seen from the receiver
-        scale = np.hypot(ax, ay) * np.hypot(bx, by)
-        keep = ((np.maximum(self._m_z0, self._m_z1) > z0)  # below the receiver: ≤ 0°, floored
-                & (np.abs(cross) > 1e-12 * scale)  # radial edge: its ends belong to other edges
-                & ((cross < 0.0) | ~self._m_cull))  # back face of a prism: never the maximum
-        ax, ay, bx, by, cross = ax[keep], ay[keep], bx[keep], by[keep], cross[keep]
-        za, zb = self._m_z0[keep] - z0, self._m_z1[keep] - z0
-
-        az_a = np.degrees(np.arctan2(ax, ay))
-        az_b = np.degrees(np.arctan2(bx, by))
-        sweep = (az_b - az_a + 180.0) % 360.0 - 180.0  # signed arc (< 180° as cross ≠ 0)
-        lo = np.minimum(az_a, az_a + sweep)
-        hi = np.maximum(az_a, az_a + sweep)
+        ax, ay, bx, by, za, zb, lo, hi = edges
         k_first = np.ceil(lo - 1e-9).astype(np.int64)  # rays at integer degrees inside [lo, hi]
         k_last = np.floor(hi + 1e-9).astype(np.int64)
         n_rays = np.maximum(k_last - k_first + 1, 0)
@@ -516,17 +508,58 @@ class City:
         edge = np.repeat(np.arange(len(n_rays)), n_rays)
         first_pair = np.cumsum(n_rays) - n_rays
         k = (k_first[edge] + np.arange(total) - first_pair[edge]) % SKYMASK_BINS
-        ux, uy = _SIN_AZ[k], _COS_AZ[k]
-        pax, pay = ax[edge], ay[edge]
-        dx, dy = bx[edge] - pax, by[edge] - pay
-        # Ray t·u meets edge P + s·D: s = (P × u) / (u × D).
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.clip((pax * uy - pay * ux) / (ux * dy - uy * dx), 0.0, 1.0)
-        s = np.nan_to_num(s, nan=0.0)
-        r = np.hypot(pax + s * dx, pay + s * dy)
-        z = za[edge] + s * (zb[edge] - za[edge])
-        np.maximum.at(mask, (k - 1) % SKYMASK_BINS, np.degrees(np.arctan2(z, r)))
+        np.maximum.at(mask, (k - 1) % SKYMASK_BINS,
+                      _ray_elevation_deg(_SIN_AZ[k], _COS_AZ[k], ax[edge], ay[edge], bx[edge], by[edge],
+                                         za[edge], zb[edge]))
         return mask
+
+    def skyline_enu(self, east_m: float, north_m: float, az_deg, height_above_ground_m: float = 1.5) -> np.ndarray:
+        """Elevation [deg] of the skyline at each of the azimuths ``az_deg`` [deg, any, not only
+        whole degrees] of a receiver at city-frame east/north [m]: the skymask's rays, cast
+        exactly where asked (a satellite's direction: the 1° skymask sample beside it can lie on
+        the other side of a building's edge). 0° where nothing rises above the receiver, 90°
+        under an overhang; ValueError inside a building, as skymask_enu."""
+        az = np.asarray(az_deg, dtype=float).reshape(-1)
+        edges = self._horizon_edges(east_m, north_m, height_above_ground_m)
+        if edges is None:
+            return np.full(az.shape, 90.0)
+        ax, ay, bx, by, za, zb, lo, hi = edges
+        out = np.zeros(az.shape)
+        if az.size == 0 or lo.size == 0:
+            return out
+        # Pairs (azimuth, edge) with the azimuth inside the edge's arc [lo, hi] (circularly).
+        inside = (az[:, None] - lo[None, :] + 1e-9) % 360.0 <= (hi - lo)[None, :] + 2e-9
+        i, j = np.nonzero(inside)
+        rad = np.radians(az[i])
+        np.maximum.at(out, i, _ray_elevation_deg(np.sin(rad), np.cos(rad), ax[j], ay[j], bx[j], by[j], za[j], zb[j]))
+        return out
+
+    def _horizon_edges(self, east_m: float, north_m: float, height_above_ground_m: float):
+        """The footprint edges that can make the skyline of a receiver at east/north [m],
+        relative to it: (ax, ay, bx, by, za, zb, lo, hi) — their ends, heights above the receiver
+        and azimuth arcs [deg, lo ≤ hi < lo + 180] — or None under an overhang (90° sky)."""
+        x0, y0 = float(east_m), float(north_m)
+        if not all(math.isfinite(v) for v in (x0, y0, float(height_above_ground_m))):
+            raise ValueError(f"receiver position must be finite, not east {east_m}, north {north_m}, "
+                             f"height {height_above_ground_m}")
+        z0 = self.ground_height_m(x0, y0) + float(height_above_ground_m)
+        if self._covered(x0, y0, z0):
+            return None
+
+        ax, ay = self._m_x0 - x0, self._m_y0 - y0
+        bx, by = self._m_x1 - x0, self._m_y1 - y0
+        cross = ax * by - ay * bx  # < 0: the edge runs clockwise seen from the receiver
+        scale = np.hypot(ax, ay) * np.hypot(bx, by)
+        keep = ((np.maximum(self._m_z0, self._m_z1) > z0)  # below the receiver: ≤ 0°, floored
+                & (np.abs(cross) > 1e-12 * scale)  # radial edge: its ends belong to other edges
+                & ((cross < 0.0) | ~self._m_cull))  # back face of a prism: never the maximum
+        ax, ay, bx, by = ax[keep], ay[keep], bx[keep], by[keep]
+        za, zb = self._m_z0[keep] - z0, self._m_z1[keep] - z0
+
+        az_a = np.degrees(np.arctan2(ax, ay))
+        az_b = np.degrees(np.arctan2(bx, by))
+        sweep = (az_b - az_a + 180.0) % 360.0 - 180.0  # signed arc (< 180° as cross ≠ 0)
+        return ax, ay, bx, by, za, zb, np.minimum(az_a, az_a + sweep), np.maximum(az_a, az_a + sweep)
 
     def check_outside(self, east_m: float, north_m: float, up_m: float) -> None:
         """ValueError (naming the building) if the point is inside a solid; cheaper than a skymask."""

@@ -56,6 +56,10 @@ class SimCity:
     def skymask_enu(self, east_m: float, north_m: float, up_m: float) -> np.ndarray:
         return self.city.skymask_enu(east_m, north_m, up_m - self.city.ground_height_m(east_m, north_m))
 
+    def skyline_enu(self, east_m: float, north_m: float, up_m: float, az_deg) -> np.ndarray:
+        """The skyline's elevation [deg] at exactly these azimuths (City.skyline_enu)."""
+        return self.city.skyline_enu(east_m, north_m, az_deg, up_m - self.city.ground_height_m(east_m, north_m))
+
     def walls(self) -> Walls:
         """Every prism edge as a vertical wall. City rings keep the solid on the left of each
         directed edge, so the right-hand normal of the edge points out of the building."""

@@ -226,12 +226,17 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
                 raise ScenarioError(f"no satellite of {systems} has a valid ephemeris at the start "
                                     f"(GPS week {week}, tow {tow:.0f} s): outside the ephemeris source's validity")
             rows, sats = [], []
-            for p in pred:
+            # Each satellite against the skyline in its own direction: the 1° skymask sample
+            # beside it can lie across a building's edge (a GEO at 179.5° read the 180° ray).
+            try:
+                skyline = city.skyline_enu(*enu, pred["azimuth_deg"]) if len(pred) else np.zeros(0)
+            except ValueError:  # inside a building, as the mask above
+                skyline = np.full(len(pred), 90.0)
+            for p, boundary in zip(pred, skyline.tolist()):
                 el, az = float(p["elevation_deg"]), float(p["azimuth_deg"])
                 if el <= 0.0:
                     continue
                 gnss, sv = int(p["gnss_id"]), int(p["sv_id"])
-                boundary = float(mask[(int(math.ceil(az)) - 1) % 360])  # bin i holds azimuth i+1
                 extra, reflector, state = 0.0, None, LOS
                 cn0 = float(cn0_los(params, np.array([el]))[0])
                 if el <= boundary:
