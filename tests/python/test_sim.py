@@ -424,6 +424,45 @@ def test_drive_moves_along_the_waypoints(tmp_path):
 
 
 @needs_shared
+def test_a_path_that_changes_at_once_restarts_the_lock(tmp_path):
+    """Found in review: on the drive the carrier jumped by the change in extra path (LOS ↔ NLOS,
+    another reflector: up to 1 395 cycles) while RAWX's lock time went on growing, so nothing
+    said the phase was broken. Now such epochs restart the lock, and a continuous path keeps it."""
+    if not BUILDINGS.exists():
+        pytest.skip("../shared/data/buildings absent")
+    import io
+
+    from pyubx2 import UBX_PROTOCOL, UBXReader
+
+    text = (SCENARIOS / "shibuya_drive.toml").read_text().replace("../../shared", str(SHARED.parent)).replace(
+        "duration_s = 78", "duration_s = 40")
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    truth = list(simulator.iter_truth(tmp_path / "shibuya_drive_drive.truth.jsonl"))
+    data = (tmp_path / "shibuya_drive_drive.ubx").read_bytes()
+    lock = []  # per epoch {(gnss, sv): locktime [ms]}, pyubx2's decode
+    for _r, m in UBXReader(io.BytesIO(data), protfilter=UBX_PROTOCOL):
+        if m.identity == "RXM-RAWX":
+            lock.append({(getattr(m, f"gnssId_{k:02d}"), getattr(m, f"svId_{k:02d}")): getattr(m, f"locktime_{k:02d}")
+                         for k in range(1, m.numMeas + 1)})
+    assert len(lock) == len(truth) == 40
+    jumps = kept = 0
+    for k in range(1, len(truth)):
+        before = {(s["gnss"], s["sv"]): s for s in truth[k - 1]["sats"] if s["state"] in (LOS, NLOS)}
+        for s in truth[k]["sats"]:
+            key = (s["gnss"], s["sv"])
+            if s["state"] not in (LOS, NLOS) or key not in before:
+                continue
+            step = abs(s["extra_delay_m"] - before[key]["extra_delay_m"])
+            if s["state"] != before[key]["state"] or step > 20.0:  # beyond any rate at 5 m/s
+                jumps += 1
+                assert lock[k][key] == 0, (k, key)  # locked anew at this epoch
+            elif step < 0.2:
+                kept += 1
+                assert lock[k][key] > lock[k - 1][key], (k, key)
+    assert jumps > 5 and kept > 100
+
+
+@needs_shared
 def test_static_multipath_is_a_gauss_markov_process(tmp_path):
     """Code minus carrier of a LOS signal is 2·iono + multipath + λN: with the thermal noise off,
     its epoch-to-epoch change divided by σ(el) has variance 2(1 − e^(−Δt/τ)) for the

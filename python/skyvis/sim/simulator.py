@@ -173,6 +173,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
     ubx_path, truth_path = output_paths(scenario, track.name, out_dir)
     ambiguity: dict = {}
     lock_start: dict = {}
+    last_path: dict = {}  # (gnss, sv) → (state, extra path [m]) of the previous epoch
     multipath = MultipathProcess(params.multipath_tau_s if track.static else 0.0, dt, rng)
     counts = {LOS: 0, NLOS: 0, NOT_TRACKED: 0, BLOCKED: 0}
     static_cache = None
@@ -258,11 +259,19 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
                              None if reflector is None else round(reflector, 2), "cn0": round(cn0, 2)})
                 if state not in (LOS, NLOS):
                     lock_start.pop((gnss, sv), None)
+                    last_path.pop((gnss, sv), None)
                     multipath.drop((gnss, sv))
                     continue
                 sides = around.get((gnss, sv))
                 extra_rate = (_extra_path_rate(near, enu_around, sides, extra)
                               if state == NLOS and enu_around is not None else 0.0)
+                # A path that changes at once (LOS ↔ NLOS, another reflector) moves the carrier by
+                # the jump in extra path: the receiver re-locks, and its lock time says so.
+                prev = last_path.get((gnss, sv))
+                if prev is not None and (prev[0] != state or
+                                         abs(extra - prev[1] - extra_rate * dt) > PATH_JUMP_M):
+                    lock_start.pop((gnss, sv), None)
+                last_path[(gnss, sv)] = (state, extra)
                 rows.append(_measurement(p, gnss, sv, clk, scenario.clock_drift_s_s, extra, cn0, el, state,
                                          params, rng, ambiguity, lock_start, t_true, multipath,
                                          None if sides is None else _delay_rate(*sides), extra_rate))
@@ -298,6 +307,9 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
 
 #: Half step [s] of the central difference that gives the delay rates.
 DELAY_RATE_STEP_S = 0.05
+#: A change of extra path between epochs beyond what its rate gives, and beyond the reflection
+#: cache's steps (< 0.1 m), that makes the receiver re-lock [m] (2.6 L1 cycles).
+PATH_JUMP_M = 0.5
 
 
 def _predict_around(engine, t_true, rx_around, systems) -> dict:
