@@ -146,6 +146,13 @@ Status Engine::flush(EpochSink& sink) {
   return Status::Ok;
 }
 
+Status Engine::discard_pending() {
+  if (sink_ != nullptr) return Status::InvalidArgument;
+  framer_.discard();
+  pending_ = false;
+  return Status::Ok;
+}
+
 void Engine::count_message(std::uint8_t msg_class, std::uint8_t msg_id) {
   for (MessageCount& m : stats_.messages) {
     if (m.msg_class == msg_class && m.msg_id == msg_id) {

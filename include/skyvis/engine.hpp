@@ -72,6 +72,11 @@ class Engine final : private ubx::FrameHandler {
   /// End of stream: finishes the framer and emits the pending epoch, if any. InvalidArgument
   /// when called from inside a sink.
   Status flush(EpochSink& sink);
+  /// A stream stopped, not ended: drops the bytes of an unfinished frame and the epoch still
+  /// waiting for its messages, neither emitted nor counted (flush() would count the frame as
+  /// cut and the epoch as processed). The next feed() starts clean. InvalidArgument from inside
+  /// a sink.
+  Status discard_pending();
 
   /// Runs one epoch of measurements that did not come as UBX (e.g. RINEX observations) through
   /// the same stages and emits it; a pending UBX epoch is emitted first. Rows beyond

@@ -44,7 +44,8 @@ struct Solution {
   double clock_bias_m[kMaxClockSystems] = {};     ///< c·dt_rx per clock slot [m]
   std::uint8_t clock_systems_used = 0;            ///< bit i: slot i was estimated
   std::uint16_t nsat_used = 0;
-  std::uint16_t candidates = 0;       ///< measurements offered to the solver (ephemeris found)
+  std::uint16_t candidates = 0;       ///< measurements offered to the solver (ephemeris found; a system
+                                      ///< beyond kMaxClockSystems is among them and dropped_satellites)
   std::uint16_t no_ephemeris = 0;     ///< primary-signal measurements without a usable ephemeris
   /// Usable satellites not solved with: over kMaxSolveSatellites, or of a system beyond
   /// kMaxClockSystems (config.hpp).

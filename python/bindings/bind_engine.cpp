@@ -295,7 +295,6 @@ py::list to_list(CollectingSink& sink) {
 
 }  // namespace
 
-/// Satellites of u-blox gnssId `gnss` with a stored ephemeris set.
 /// True when `from` holds a set for a satellite `to` has none for.
 bool adds_satellites(const nav::EphemerisStore& from, const nav::EphemerisStore& to) {
   for (const std::uint8_t gnss : {0, 2, 3, 5, 6})
@@ -308,6 +307,7 @@ bool adds_satellites(const nav::EphemerisStore& from, const nav::EphemerisStore&
   return false;
 }
 
+/// Satellites of u-blox gnssId `gnss` with a stored ephemeris set.
 int stored_sets(const nav::EphemerisStore& store, std::uint8_t gnss) {
   int n = 0;
   for (int sv = 1; sv < 64; ++sv) {
@@ -459,7 +459,7 @@ void bind_engine(py::module_& m) {
             // Fallback (after every file's own window): a satellite still without a set takes
             // one within its age limit, less the 10-min reload step, from the narrowest ring
             // that has one (twelfths of the limit: 29 min for BeiDou, 9 min for GPS), so the
-            // nearest set to within a ring, not the newest (quarters had let a BeiDou set 4.0 h
+            // nearest set to within a ring, not the newest (quarters had let a BeiDou set 3.9 h
             // away win over one 2.9 h away, where RTKLIB takes the nearest); a short log's
             // convbin file holds only the sets it heard.
             const nav::EphemerisLimits lim;
@@ -547,6 +547,12 @@ void bind_engine(py::module_& m) {
             return to_list(sink);
           },
           "End of stream: returns the pending epoch, if any.")
+      .def(
+          "discard_pending",
+          [](Engine& self) {
+            if (self.discard_pending() != Status::Ok) throw py::value_error(kBusy);
+          },
+          "Drops an unfinished frame's bytes and the epoch still waiting, uncounted (a stopped stream).")
       .def("stats",
            [](const Engine& self) {
              py::dict d = stats_dict(self.stats());

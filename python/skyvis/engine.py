@@ -74,7 +74,8 @@ def _centre(centre: Any) -> tuple[int, float]:
         week, tow = centre
     except (TypeError, ValueError):
         raise TypeError(f"centre must be (GPS week, time of week [s]), not {_args._show(centre)}") from None
-    return _args.whole("centre week", week, 0, 65535), _args.real("centre time of week [s]", tow, 0.0, 604800.0)
+    # Week 0 is the core's "no centre" (every set): not a centre.
+    return _args.whole("centre week", week, 1, 65535), _args.real("centre time of week [s]", tow, 0.0, 604800.0)
 
 
 def _nav_path(path: Any) -> None:
@@ -378,6 +379,12 @@ class Engine:
         out = self._core.flush()
         self._check_sky_source()
         return [EpochResult._from_core(d) for d in out]
+
+    def discard_pending(self) -> None:
+        """A stream stopped, not ended: drop an unfinished frame's bytes and the epoch still
+        waiting for its messages, neither returned nor counted (flush() would count the frame as
+        cut and the epoch as processed); the next feed() starts clean."""
+        self._core.discard_pending()
 
     def process_measurements(self, week: int, tow: float, meas: np.ndarray) -> list[EpochResult]:
         """Run one epoch of measurements from elsewhere (RINEX observations) through the same

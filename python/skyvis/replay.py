@@ -172,10 +172,10 @@ def _replay(source, nav: list, engine: Engine, prescan: Optional[bool], on_error
     try:
         yield from _replay_ubx(source, nav, engine, prescan, on_error, require_frames, progress, stop)
     except (GeneratorExit, ParseError):
-        # Closed early (a break) or refused (on_error="raise"): end the stream as at its end, so
-        # neither its pending epoch nor a frame it was cut in reaches the engine's next input.
+        # Closed early (a break) or refused (on_error="raise"): neither its pending epoch nor a
+        # frame it was cut in may reach the engine's next input, and a stop is no damage.
         # (A KeyboardInterrupt leaves them: the CLI writes the pending epoch.)
-        engine.flush()
+        engine.discard_pending()
         raise
 
 

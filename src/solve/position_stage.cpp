@@ -176,9 +176,15 @@ std::size_t PositionStage::prepare_candidates(const nav::EphemerisStore& eph, co
   bool seen[kNumGnssIds][kMaxSvId] = {};
   std::size_t primaries = 0;
   const nav::GpsTime t_rx{epoch.week, epoch.tow_s};
-  for (std::size_t i = 0; i < epoch.meas.size(); ++i) {
+  // Two passes over the measurements: the systems this build solves first, then those beyond
+  // its clock slots (they keep their place in the sky table), which so never take a solvable
+  // satellite's place in the candidate list.
+  const std::size_t n_meas = epoch.meas.size();
+  for (std::size_t k = 0; k < 2 * n_meas; ++k) {
+    const std::size_t i = k % n_meas;
     const Measurement& m = epoch.meas[i];
     if (m.gnss_id >= kNumGnssIds || m.sv_id >= kMaxSvId) continue;
+    if ((clock_slot(m.gnss_id) >= kMaxClockSystems) != (k >= n_meas)) continue;
     if ((config_.systems & system_bit(m.gnss_id)) == 0) continue;
     if (!is_primary_signal(m.gnss_id, m.sig_id) || !m.pr_valid || seen[m.gnss_id][m.sv_id]) continue;
     seen[m.gnss_id][m.sv_id] = true;

@@ -111,6 +111,11 @@ void Framer::reset() {
   rtcm3_ = Rtcm3Counter{};
 }
 
+void Framer::discard() {
+  head_ = pos_ = tail_ = 0;
+  state_ = State::Sync1;
+}
+
 void Framer::compact() {
   if (head_ == 0) return;
   const std::size_t n = tail_ - head_;

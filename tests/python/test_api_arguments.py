@@ -130,7 +130,8 @@ def test_navigation_window_centres_and_paths_are_checked():
         pytest.skip("../shared/data absent")
     eng = skyvis.Engine()
     for centre, error, named in (((2051, float("nan")), ValueError, "time of week"), (("a", "b"), TypeError, "week"),
-                                 (5, TypeError, "centre must be"), ((2051, 1e6), ValueError, "time of week")):
+                                 (5, TypeError, "centre must be"), ((2051, 1e6), ValueError, "time of week"),
+                                 ((0, 100.0), ValueError, "centre week")):  # week 0 loaded every set
         with pytest.raises(error, match=named):
             eng.load_rinex_nav(nav, centre=centre)
         with pytest.raises(error, match=named):

@@ -500,13 +500,19 @@ def test_a_replay_closed_early_leaves_its_engine_ready_for_the_next():
     frame it was cut in, so the next replay on it began with an epoch of the first and a bad
     checksum (and on_error="raise" raised on a clean file). Damage is counted per replay."""
     engine = skyvis.Engine()
-    for n, _ in enumerate(skyvis.replay(BUNDLED_LOG, engine=engine)):
-        if n == 4:
-            break
+    first = skyvis.replay(BUNDLED_LOG, engine=engine)
+    for _ in range(5):
+        next(first)
+    counted = engine.stats()["epochs"]  # the first chunk's (more than the five handed back)
+    first.close()
+    assert engine.stats()["epochs"] == counted  # a stop counts no further epoch (flush would)
     again = list(skyvis.replay(BUNDLED_LOG, engine=engine, on_error="raise"))
     fresh = list(skyvis.replay(BUNDLED_LOG))
     assert [e.tow for e in again] == [e.tow for e in fresh]
-    assert engine.stats()["bad_checksum"] == 0
+    stats = engine.stats()
+    # A stop is no damage: no frame counted as cut, no epoch counted that was never handed back.
+    assert stats["bad_checksum"] == stats["truncated"] == stats["bytes_skipped"] == 0
+    assert stats["epochs"] == counted + len(fresh)
     damaged = bytearray(read_bytes(BUNDLED_LOG))
     damaged[5000] ^= 0xFF
     with pytest.raises(skyvis.ParseError):

@@ -831,7 +831,7 @@ def test_leap_second_table_at_its_steps():
 def test_the_fallback_takes_the_nearest_set_not_the_newest_of_a_wide_ring(tmp_path):
     """Found in review (the simulator's pseudoranges against RTKLIB's): with the fallback's
     rings a quarter of BeiDou's 6 h age limit wide, C28's set 3.9 h from the centre beat the
-    one 2.9 h from it (the newest of the ring), 9 m apart in range, where RTKLIB takes the
+    one 2.9 h from it (the newest of the ring; here 4.1 h and 3.1 h), 9 m apart, where RTKLIB takes the
     nearest. HKSC logged C28's sets only from 15:00 BDT on 2019-04-28."""
     bds = SHARED / "rinex" / "hk_tst_2019_urban_drive" / "hksc1180.19b"
     if not bds.exists():
@@ -846,7 +846,9 @@ def test_the_fallback_takes_the_nearest_set_not_the_newest_of_a_wide_ring(tmp_pa
         path.write_text(header + "END OF HEADER\n" + "\n".join(sets[h] for h in hours) + "\n")
         return path
 
-    week, tow = 2051, 12 * 3600 + 5 * 60.0  # 2019-04-28 12:05 GPST (a Sunday: day 0 of week 2051)
+    # 2019-04-28 11:54 GPST (a Sunday: day 0 of week 2051): C28's 15:00 and 16:00 BDT sets lie
+    # 3.1 h and 4.1 h away, both inside the old third quarter-ring (4.4 h), apart in twelfths.
+    week, tow = 2051, 11 * 3600 + 54 * 60.0
     rx = np.array([-2418000.0, 5386000.0, 2404000.0])  # Hong Kong
 
     def c28(path):

@@ -424,6 +424,44 @@ def test_drive_moves_along_the_waypoints(tmp_path):
 
 
 @needs_shared
+def test_each_satellite_is_judged_by_the_skyline_in_its_own_direction(tmp_path):
+    """Two training sites (classifier_train_a.toml: A11, S09), 20 s: every satellite's state
+    agrees with the city's skyline cast at its azimuth. The 1° skymask sample at ceil(az), the
+    rule until a review, disagrees there for some of them (a building's edge between the two)."""
+    if not BUILDINGS.exists():
+        pytest.skip("../shared/data/buildings absent")
+    import tomllib
+
+    from skyvis.sim import City
+
+    src = tomllib.loads((SCENARIOS / "classifier_train_a.toml").read_text())
+    points = "".join(f"[[points]]\nname = '{p['name']}'\nlat = {p['lat']}\nlon = {p['lon']}\n"
+                     for p in src["points"] if p["name"] in ("A11", "S09"))
+    nav = ", ".join(f"'{n}'" for n in HK_NAV)
+    text = (f"[scenario]\nname = 'edges'\nephemeris = [{nav}]\nstart = {{ week = 2051, tow = 28800.0 }}\n"
+            f"duration_s = 20\nsystems = 'GC'\n[city]\ngeopackage = '{BUILDINGS}'\n" + points)
+    assert sim_cli(write_scenario(tmp_path, text), "-o", tmp_path, "--no-plots").returncode == 0
+    city = City.from_geopackage(BUILDINGS)
+    exact_wrong = old_wrong = judged = 0
+    for name in ("A11", "S09"):
+        truth = list(simulator.iter_truth(tmp_path / f"edges_{name}.truth.jsonl"))
+        east, north = (float(v) for v in city.to_enu(truth[0]["lat"], truth[0]["lon"]))
+        mask = np.array(truth[0]["skymask"])
+        for t in truth:
+            for sat in t["sats"]:
+                if sat["state"] not in (LOS, NLOS, BLOCKED):
+                    continue
+                sky = float(city.skyline_enu(east, north, [sat["az"]], 1.5)[0])
+                old = float(mask[(math.ceil(sat["az"]) - 1) % 360])
+                los = sat["state"] == LOS
+                judged += 1
+                exact_wrong += abs(sat["el"] - sky) > 0.01 and los != (sat["el"] > sky)  # az/el rounded to 1e-3
+                old_wrong += abs(sat["el"] - old) > 0.01 and los != (sat["el"] > old)
+    assert judged > 500 and exact_wrong == 0
+    assert old_wrong > 10  # the sites have satellites across an edge from their 1° sample
+
+
+@needs_shared
 def test_a_path_that_changes_at_once_restarts_the_lock(tmp_path):
     """Found in review: on the drive the carrier jumped by the change in extra path (LOS ↔ NLOS,
     another reflector: up to 1 395 cycles) while RAWX's lock time went on growing, so nothing

@@ -123,7 +123,7 @@ class PositionStage {
   PositionConfig config_;
   FixedVector<Candidate, kMaxSolveSatellites> candidates_;
   FixedVector<SolverMeasurement, kMaxSolveSatellites> solver_in_;
-  std::uint16_t dropped_candidates_ = 0;  ///< satellites over kMaxSolveSatellites this epoch
+  std::uint16_t dropped_candidates_ = 0;  ///< satellites over kMaxSolveSatellites or kMaxClockSystems this epoch
   SolverResult solver_out_;
   /// Last GLONASS integration per slot: the next epoch continues from it (one RK4 step a
   /// second instead of up to 15 from tb).

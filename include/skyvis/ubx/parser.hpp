@@ -83,6 +83,8 @@ class Framer {
   /// End of stream: rescans any buffered incomplete candidate so frames inside it are found.
   void finish(FrameHandler& handler);
   void reset();
+  /// Drops the buffered bytes (an unfinished frame) without counting them; counters stay.
+  void discard();
 
   const FramerStats& stats() const { return stats_; }
   /// Bytes held in an incomplete candidate frame.
