@@ -522,6 +522,8 @@ class Engine:
             rx = None
         if rx is None or rx.size != 3 or not np.all(np.isfinite(rx)):
             raise ValueError(f"rx_ecef_m must be 3 finite ECEF coordinates [m], not {rx_ecef_m!r}")
+        if np.linalg.norm(rx) < 1e6:  # no local horizon near the Earth's centre: every az/el undefined
+            raise ValueError(f"rx_ecef_m {rx.tolist()} is within 1000 km of the Earth's centre: not a receiver position")
         week = _args.whole("week", week, 0, 65535)
         tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0)
         return self._core.predict_satellites(week, tow, rx.tolist(), systems_mask(systems))

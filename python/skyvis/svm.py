@@ -209,7 +209,10 @@ def _is_int(s: str) -> bool:
 
 
 def _as_rows(X: Any, name: str) -> np.ndarray:
-    X = np.asarray(X, dtype=np.float32)
+    raw = np.asarray(X)
+    if raw.dtype.kind not in "biuf":  # text ("1") would be read as a number, booleans are 0/1
+        raise TypeError(f"{name} must hold numbers, not {raw.dtype} values")
+    X = raw.astype(np.float32)
     if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
         raise ValueError(f"{name} must be a non-empty 2-D array (n_samples, n_features), got shape {X.shape}")
     if not np.all(np.isfinite(X)):

@@ -72,7 +72,8 @@ def test_feed_takes_bytes(data):
         skyvis.Engine().feed(data)
 
 
-@pytest.mark.parametrize("rx", [[1.0, 2.0], [float("nan"), 0.0, 0.0], "abc"])
+@pytest.mark.parametrize("rx", [[1.0, 2.0], [float("nan"), 0.0, 0.0], "abc",
+                                [0.0, 0.0, 0.0]])  # the Earth's centre: no horizon (found in review: [])
 def test_predict_satellites_needs_a_finite_position(rx):
     with pytest.raises(ValueError, match="rx_ecef_m"):
         skyvis.Engine().predict_satellites(2300, 0.0, rx)

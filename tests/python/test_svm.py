@@ -154,3 +154,12 @@ def test_capacities() -> None:
     assert clf.dual_coef_.shape[1] > _core.MAX_SUPPORT_VECTORS
     with pytest.raises(ValueError, match="SKYVIS_MAX_SUPPORT_VECTORS"):
         SVC.from_text(clf.to_text())
+
+
+def test_text_features_are_refused() -> None:
+    """Found in review: fit() read ["1", "2"] rows as numbers, where skyvis.skymask refuses text."""
+    with pytest.raises(TypeError, match="numbers"):
+        SVC().fit([["1", "2"], ["3", "4"]], [0, 1])
+    with pytest.raises(TypeError, match="numbers"):
+        SVC().fit(np.array([[1, 2], [3, 4]], dtype=object), [0, 1])
+    SVC().fit(np.array([[1, 2], [3, 4]], dtype=np.int16), [0, 1])  # integers are numbers
