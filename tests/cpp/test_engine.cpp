@@ -333,3 +333,36 @@ TEST_CASE("a_failed_skymask_estimate_leaves_no_mask_behind") {
     CHECK(failed > 50);
   }
 }
+
+TEST_CASE("a_stopped_stream_discards_its_half_frame_and_pending_epoch_uncounted") {
+  // discard_pending() is for a stream stopped, not ended (the Python replay closed early):
+  // flush() would count the cut frame as truncated and the waiting epoch as processed.
+  Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  auto engine = std::make_unique<skyvis::Engine>();
+  Collect first;
+  engine->feed(d.data(), d.size() / 3 + 7, first);  // cut inside a frame
+  const std::uint64_t epochs = engine->stats().epochs;
+  REQUIRE(engine->discard_pending() == skyvis::Status::Ok);
+  CHECK(engine->stats().epochs == epochs);
+  Collect again;
+  engine->feed(d.data(), d.size(), again);
+  engine->flush(again);
+  Collect fresh;
+  (void)fed_the_bundled_log(fresh);
+  REQUIRE(again.epochs.size() == fresh.epochs.size());
+  for (std::size_t i = 0; i < fresh.epochs.size(); ++i) CHECK(again.epochs[i].tow_s == fresh.epochs[i].tow_s);
+  const skyvis::ubx::FramerStats& f = engine->stats().framer;
+  CHECK(f.truncated == 0);
+  CHECK(f.bytes_skipped == 0);
+  CHECK(f.bad_checksum == 0);
+  // From inside a sink it is refused, as feed() and flush() are.
+  struct Inside final : skyvis::EpochSink {
+    skyvis::Engine* engine = nullptr;
+    skyvis::Status st = skyvis::Status::Ok;
+    void on_epoch(const skyvis::EpochResult&) override { st = engine->discard_pending(); }
+  } inside;
+  inside.engine = engine.get();
+  engine->feed(d.data(), d.size(), inside);
+  CHECK(inside.st == skyvis::Status::InvalidArgument);
+}
