@@ -295,25 +295,24 @@ py::list to_list(CollectingSink& sink) {
 
 }  // namespace
 
+/// A stored ephemeris set for satellite `sv` of u-blox gnssId `gnss` (GLONASS by slot).
+bool has_set(const nav::EphemerisStore& store, std::uint8_t gnss, int sv) {
+  const auto s = static_cast<std::uint8_t>(sv);
+  return gnss == 6 ? store.latest_glonass(s) != nullptr : store.latest(gnss, s) != nullptr;
+}
+
 /// True when `from` holds a set for a satellite `to` has none for.
 bool adds_satellites(const nav::EphemerisStore& from, const nav::EphemerisStore& to) {
   for (const std::uint8_t gnss : {0, 2, 3, 5, 6})
-    for (int sv = 1; sv < 64; ++sv) {
-      const auto s = static_cast<std::uint8_t>(sv);
-      const bool has = gnss == 6 ? from.latest_glonass(s) != nullptr : from.latest(gnss, s) != nullptr;
-      const bool lacks = gnss == 6 ? to.latest_glonass(s) == nullptr : to.latest(gnss, s) == nullptr;
-      if (has && lacks) return true;
-    }
+    for (int sv = 1; sv < 64; ++sv)
+      if (has_set(from, gnss, sv) && !has_set(to, gnss, sv)) return true;
   return false;
 }
 
 /// Satellites of u-blox gnssId `gnss` with a stored ephemeris set.
 int stored_sets(const nav::EphemerisStore& store, std::uint8_t gnss) {
   int n = 0;
-  for (int sv = 1; sv < 64; ++sv) {
-    const auto s = static_cast<std::uint8_t>(sv);
-    n += (gnss == 6 ? store.latest_glonass(s) != nullptr : store.latest(gnss, s) != nullptr) ? 1 : 0;
-  }
+  for (int sv = 1; sv < 64; ++sv) n += has_set(store, gnss, sv) ? 1 : 0;
   return n;
 }
 
