@@ -306,7 +306,8 @@ class Engine:
             label_margin = _args.real("skymask label margin", label_margin, 0.0)
         window_s = _args.real("skymask window_s", window_s, 0.0, 1e30, hi_open=True)  # the core holds a float
         if accumulate and "window_s" in accumulate:  # it would be overridden by the window given here
-            raise ValueError("the skymask window is skymask_window_s (window_s here), not skymask_accumulate['window_s']")
+            raise ValueError("the skymask window is skymask_window_s (window_s here), "
+                             "not skymask_accumulate['window_s']")
         acc = sm.Accumulator(**{**(accumulate or {}), "window_s": window_s}).params
         self._core.set_skymask(SKYMASK_METHODS.index(method), spline, svm, acc,
                                float("nan") if label_margin is None else float(label_margin))
@@ -523,7 +524,8 @@ class Engine:
         if rx is None or rx.size != 3 or not np.all(np.isfinite(rx)):
             raise ValueError(f"rx_ecef_m must be 3 finite ECEF coordinates [m], not {rx_ecef_m!r}")
         if np.linalg.norm(rx) < 1e6:  # no local horizon near the Earth's centre: every az/el undefined
-            raise ValueError(f"rx_ecef_m {rx.tolist()} is within 1000 km of the Earth's centre: not a receiver position")
+            raise ValueError(f"rx_ecef_m {rx.tolist()} is within 1000 km of the Earth's centre: "
+                             "not a receiver position")
         week = _args.whole("week", week, 0, 65535)
         tow = _args.real("tow (time of week) [s]", tow, 0.0, 604800.0)
         return self._core.predict_satellites(week, tow, rx.tolist(), systems_mask(systems))

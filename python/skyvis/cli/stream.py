@@ -176,7 +176,8 @@ def _signal_thresholds(specs: list[str]) -> dict:
         if not ids:
             raise SkyvisError(f"--cn0-threshold-signal {spec!r}: no signal {sig!r} of {gnss!r}")
         if ids[0] in out:  # the last would win silently
-            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: {_core.gnss_name(ids[0][0])}:{_core.signal_name(*ids[0])} is given twice")
+            name = f"{_core.gnss_name(ids[0][0])}:{_core.signal_name(*ids[0])}"
+            raise SkyvisError(f"--cn0-threshold-signal {spec!r}: {name} is given twice")
         out[ids[0]] = threshold
     return out
 
@@ -325,8 +326,9 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
                                        ("--cn0-threshold", args.cn0_threshold is not None),
                                        ("--cn0-threshold-signal", bool(args.cn0_threshold_signal))) if on]
         if given:
-            raise SkyvisError(f"{given[0]} has no effect on --format nmea (its sentences carry no LOS/NLOS labels; "
-                              "they reach the fix only with --mode wls-ne): add --mode wls-ne or --plot DIR, or leave it out")
+            raise SkyvisError(f"{given[0]} has no effect on --format nmea (its sentences carry no LOS/NLOS "
+                              "labels; they reach the fix only with --mode wls-ne): add --mode wls-ne or --plot DIR, "
+                              "or leave it out")
     if args.classifier == "none":  # the skymask takes the classifier's labels: without, nothing
         given = _skymask_options_given(args)
         if given:
