@@ -352,7 +352,12 @@ void bind_engine(py::module_& m) {
              p.wls_ne_max_pdop = wls_ne_max_pdop;
              if (!solve::config_valid(p.solver) || !(wls_ne_max_pdop > 0.0))
                throw py::value_error("invalid positioning settings");
-             return std::make_unique<Engine>(c);
+             auto engine = std::make_unique<Engine>(c);
+             // The checks above are Python's own; the core's are the last word (a classifier
+             // setting it refuses would otherwise run on its defaults without a word).
+             if (engine->status() != Status::Ok)
+               throw py::value_error("the engine refused a positioning or classification setting");
+             return engine;
            }),
            py::arg("enabled") = true, py::arg("mode") = 1, py::arg("weighting") = 1,
            py::arg("elevation_mask_deg") = 10.0, py::arg("systems") = solve::kAllSystems,

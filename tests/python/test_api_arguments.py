@@ -281,3 +281,16 @@ def test_a_rinex_replay_says_when_a_navigation_file_is_another_days(tmp_path):
                           capture_output=True, timeout=120)
     assert b"holds no ephemeris within a day of the log" in proc.stderr
     assert b"nor in the --nav files" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "kwargs", [dict(classifier=9), dict(cn0_threshold=float("nan")), dict(cn0_thresholds=[(0, 0, 500.0)])]
+)
+def test_the_core_engine_refuses_what_its_stages_refuse(kwargs):
+    # Straight to the binding, past skyvis.Engine's own checks: a classifier setting the C++
+    # stage refuses must not leave an engine that labels with its defaults.
+    from skyvis import _core
+
+    _core.Engine()
+    with pytest.raises(ValueError, match="refused"):
+        _core.Engine(**kwargs)
