@@ -200,6 +200,34 @@ def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
     assert refined < 0.01 * 20 * 360  # grazing rays are rare, not a systematic disagreement
 
 
+@needs_shibuya
+def test_skyline_matches_brute_force_marcher_between_whole_degrees(shibuya):
+    """City.skyline_enu at azimuths between the 1° rays, where the simulator judges each
+    satellite: it meets each azimuth only with the edges of its 1° bin, so a bin index that
+    missed an edge would put the skyline below the marcher's obstacle points."""
+    paths = building_paths(shibuya)
+    x0, y0, x1, y1 = shibuya.extent_enu()
+    rng = np.random.default_rng(20261224)
+    points = []
+    while len(points) < 8:
+        x, y = rng.uniform(x0 + 40, x1 - 40), rng.uniform(y0 + 40, y1 - 40)
+        if not any(p[0].contains_point((x, y)) for p in paths):
+            points.append((x, y))
+    for x, y in points:
+        az = np.concatenate([rng.uniform(0.0, 360.0, 60), [0.0, 359.999999, 360.0, -0.5, 720.25]])
+        z0 = nearest_base(shibuya, x, y) + 1.5
+        r_max = max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
+        sky = shibuya.skyline_enu(x, y, az, 1.5)
+        horizon = shibuya.horizon_enu(x, y, 1.5)  # one horizon, asked twice, answers the same
+        assert np.array_equal(horizon.skyline(az), sky) and np.array_equal(horizon.skyline(az), sky)
+        coarse = march(paths, x, y, z0, az, 1.004, r_max)
+        assert np.all(sky >= coarse - 0.5)
+        bad = np.flatnonzero(np.abs(sky - coarse) >= 0.5)
+        if len(bad):
+            fine = march(paths, x, y, z0, az[bad], 1.00002, r_max)
+            assert np.abs(sky[bad] - fine).max() < 0.05, (x, y, az[bad])
+
+
 # --- GeoPackage parsing ----------------------------------------------------------------------
 
 

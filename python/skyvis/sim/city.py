@@ -494,45 +494,18 @@ class City:
 
     def skymask_enu(self, east_m: float, north_m: float, height_above_ground_m: float = 1.5) -> np.ndarray:
         """Skymask [deg], shape (360,), of a receiver at city-frame east/north [m]."""
-        edges = self._horizon_edges(east_m, north_m, height_above_ground_m)
-        if edges is None:
-            return np.full(SKYMASK_BINS, 90.0)
-        ax, ay, bx, by, za, zb, lo, hi = edges
-        k_first = np.ceil(lo - 1e-9).astype(np.int64)  # rays at integer degrees inside [lo, hi]
-        k_last = np.floor(hi + 1e-9).astype(np.int64)
-        n_rays = np.maximum(k_last - k_first + 1, 0)
-        total = int(n_rays.sum())
-        mask = np.zeros(SKYMASK_BINS)
-        if total == 0:
-            return mask
-        edge = np.repeat(np.arange(len(n_rays)), n_rays)
-        first_pair = np.cumsum(n_rays) - n_rays
-        k = (k_first[edge] + np.arange(total) - first_pair[edge]) % SKYMASK_BINS
-        np.maximum.at(mask, (k - 1) % SKYMASK_BINS,
-                      _ray_elevation_deg(_SIN_AZ[k], _COS_AZ[k], ax[edge], ay[edge], bx[edge], by[edge],
-                                         za[edge], zb[edge]))
-        return mask
+        return self.horizon_enu(east_m, north_m, height_above_ground_m).skymask()
 
     def skyline_enu(self, east_m: float, north_m: float, az_deg, height_above_ground_m: float = 1.5) -> np.ndarray:
-        """Elevation [deg] of the skyline at each of the azimuths ``az_deg`` [deg, any, not only
-        whole degrees] of a receiver at city-frame east/north [m]: the skymask's rays, cast
-        exactly where asked (a satellite's direction: the 1° skymask sample beside it can lie on
-        the other side of a building's edge). 0° where nothing rises above the receiver, 90°
-        under an overhang; ValueError inside a building, as skymask_enu."""
-        az = np.asarray(az_deg, dtype=float).reshape(-1)
-        edges = self._horizon_edges(east_m, north_m, height_above_ground_m)
-        if edges is None:
-            return np.full(az.shape, 90.0)
-        ax, ay, bx, by, za, zb, lo, hi = edges
-        out = np.zeros(az.shape)
-        if az.size == 0 or lo.size == 0:
-            return out
-        # Pairs (azimuth, edge) with the azimuth inside the edge's arc [lo, hi] (circularly).
-        inside = (az[:, None] - lo[None, :] + 1e-9) % 360.0 <= (hi - lo)[None, :] + 2e-9
-        i, j = np.nonzero(inside)
-        rad = np.radians(az[i])
-        np.maximum.at(out, i, _ray_elevation_deg(np.sin(rad), np.cos(rad), ax[j], ay[j], bx[j], by[j], za[j], zb[j]))
-        return out
+        """Elevation [deg] of the skyline at each of the azimuths ``az_deg`` of a receiver at
+        city-frame east/north [m] (:meth:`Horizon.skyline`); ValueError inside a building."""
+        return self.horizon_enu(east_m, north_m, height_above_ground_m).skyline(az_deg)
+
+    def horizon_enu(self, east_m: float, north_m: float, height_above_ground_m: float = 1.5) -> "Horizon":
+        """The edges that make the skyline of a receiver at city-frame east/north [m], found once
+        for any number of skymasks and skylines from that point (a static receiver's every
+        epoch). ValueError if the point is inside a building (or inside a slab)."""
+        return Horizon(self._horizon_edges(east_m, north_m, height_above_ground_m))
 
     def _horizon_edges(self, east_m: float, north_m: float, height_above_ground_m: float):
         """The footprint edges that can make the skyline of a receiver at east/north [m],
@@ -591,6 +564,79 @@ class City:
                     if cz - (nx * (x0 - cx) + ny * (y0 - cy)) / nz > z0:
                         return True
         return False
+
+
+class Horizon:
+    """The footprint edges that can make one receiver position's skyline (City.horizon_enu),
+    relative to it; None under an overhang (90° sky)."""
+
+    def __init__(self, edges) -> None:
+        self._edges = edges
+        self._bins = None  # per 1° azimuth bin, the edges whose arc reaches into it (CSR)
+
+    def skymask(self) -> np.ndarray:
+        """Skymask [deg], shape (360,): the module docstring's bins, each ray cast exactly."""
+        if self._edges is None:
+            return np.full(SKYMASK_BINS, 90.0)
+        ax, ay, bx, by, za, zb, lo, hi = self._edges
+        k_first = np.ceil(lo - 1e-9).astype(np.int64)  # rays at integer degrees inside [lo, hi]
+        k_last = np.floor(hi + 1e-9).astype(np.int64)
+        n_rays = np.maximum(k_last - k_first + 1, 0)
+        total = int(n_rays.sum())
+        mask = np.zeros(SKYMASK_BINS)
+        if total == 0:
+            return mask
+        edge = np.repeat(np.arange(len(n_rays)), n_rays)
+        first_pair = np.cumsum(n_rays) - n_rays
+        k = (k_first[edge] + np.arange(total) - first_pair[edge]) % SKYMASK_BINS
+        np.maximum.at(mask, (k - 1) % SKYMASK_BINS,
+                      _ray_elevation_deg(_SIN_AZ[k], _COS_AZ[k], ax[edge], ay[edge], bx[edge], by[edge],
+                                         za[edge], zb[edge]))
+        return mask
+
+    def skyline(self, az_deg) -> np.ndarray:
+        """Elevation [deg] of the skyline at each of the azimuths ``az_deg`` [deg, any, not only
+        whole degrees]: the skymask's rays, cast exactly where asked (a satellite's direction:
+        the 1° skymask sample beside it can lie on the other side of a building's edge). 0°
+        where nothing rises above the receiver, 90° under an overhang."""
+        az = np.asarray(az_deg, dtype=float).reshape(-1)
+        if self._edges is None:
+            return np.full(az.shape, 90.0)
+        ax, ay, bx, by, za, zb, lo, hi = self._edges
+        out = np.zeros(az.shape)
+        if az.size == 0 or lo.size == 0:
+            return out
+        # Candidate pairs (azimuth, edge) from the azimuth's 1° bin, then those with the azimuth
+        # inside the edge's arc [lo, hi] (circularly): each azimuth meets only the few edges of
+        # its bin, not all of them (a Shibuya point has ~2 500).
+        start, edges = self._bin_index()
+        b = np.floor(az).astype(np.int64) % SKYMASK_BINS
+        count = start[b + 1] - start[b]
+        i = np.repeat(np.arange(az.size), count)
+        first = np.cumsum(count) - count
+        j = edges[start[b][i] + np.arange(i.size) - first[i]]
+        inside = (az[i] - lo[j] + 1e-9) % 360.0 <= (hi[j] - lo[j]) + 2e-9
+        i, j = i[inside], j[inside]
+        rad = np.radians(az[i])
+        np.maximum.at(out, i, _ray_elevation_deg(np.sin(rad), np.cos(rad), ax[j], ay[j], bx[j], by[j], za[j], zb[j]))
+        return out
+
+    def _bin_index(self):
+        """(start, edges): the edges reaching into bin b [b°, b + 1°) are edges[start[b]:start[b + 1]].
+        Each arc is widened by a bin on both sides, so the exact test in skyline() sees every
+        edge it would pass."""
+        if self._bins is None:
+            lo, hi = self._edges[6], self._edges[7]
+            b_first = np.floor(lo).astype(np.int64) - 1
+            n_bins = np.floor(hi).astype(np.int64) + 1 - b_first + 1  # hi - lo < 180°
+            edge = np.repeat(np.arange(lo.size), n_bins)
+            first_pair = np.cumsum(n_bins) - n_bins
+            b = (b_first[edge] + np.arange(edge.size) - first_pair[edge]) % SKYMASK_BINS
+            order = np.argsort(b, kind="stable")
+            start = np.zeros(SKYMASK_BINS + 1, dtype=np.int64)
+            np.cumsum(np.bincount(b, minlength=SKYMASK_BINS), out=start[1:])
+            self._bins = (start, edge[order])
+        return self._bins
 
 
 # ---------------------------------------------------------------------------------------------

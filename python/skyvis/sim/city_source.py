@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from skyvis.sim.city import City
+from skyvis.sim.city import City, Horizon
 from skyvis.sim.scenario import Scenario, ScenarioError
 from skyvis.sim.signal_model import Walls
 
@@ -53,12 +53,10 @@ class SimCity:
         lat, lon = self.city.to_geodetic(east_m, north_m)
         return float(lat), float(lon), float(up_m)
 
-    def skymask_enu(self, east_m: float, north_m: float, up_m: float) -> np.ndarray:
-        return self.city.skymask_enu(east_m, north_m, up_m - self.city.ground_height_m(east_m, north_m))
-
-    def skyline_enu(self, east_m: float, north_m: float, up_m: float, az_deg) -> np.ndarray:
-        """The skyline's elevation [deg] at exactly these azimuths (City.skyline_enu)."""
-        return self.city.skyline_enu(east_m, north_m, az_deg, up_m - self.city.ground_height_m(east_m, north_m))
+    def horizon_enu(self, east_m: float, north_m: float, up_m: float) -> Horizon:
+        """What makes the skyline there (City.horizon_enu): its skymask and its elevation at any
+        azimuth, the edges found once."""
+        return self.city.horizon_enu(east_m, north_m, up_m - self.city.ground_height_m(east_m, north_m))
 
     def walls(self) -> Walls:
         """Every prism edge as a vertical wall. City rings keep the solid on the left of each

@@ -28,6 +28,7 @@ from skyvis.engine import Engine
 from skyvis.geodesy import geodetic_to_ecef
 from skyvis.plot import SYSTEM_LETTERS
 from skyvis.rinex_obs import GNSS_ID  # UBX gnssId of each RINEX system letter
+from skyvis.sim.city import Horizon
 from skyvis.sim.scenario import Point, Scenario, ScenarioError
 from skyvis.sim.signal_model import (BLOCKED, LOS, NLOS, NOT_TRACKED, MultipathProcess, ReflectionCache,
                                      Walls, cn0_los, code_sigma, multipath_sigma, reflection)
@@ -207,13 +208,14 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             if static_cache is None or not track.static:
                 lat, lon, h = city.to_geodetic(*enu)
                 try:
-                    mask = city.skymask_enu(*enu)
+                    horizon = city.horizon_enu(*enu)
                 except ValueError:  # a trajectory through a building (or under a slab): no sky
-                    mask = np.full(360, 90.0)
+                    horizon = Horizon(None)
+                mask = horizon.skymask()
                 near = _walls_near(walls_all, enu[:2], WALL_RANGE_M)
                 reflections = ReflectionCache(near, enu) if track.static else None
-                static_cache = (lat, lon, h, mask, near, reflections)
-            lat, lon, h, mask, near, reflections = static_cache
+                static_cache = (lat, lon, h, horizon, mask, near, reflections)
+            lat, lon, h, horizon, mask, near, reflections = static_cache
             rx = geodetic_to_ecef(lat, lon, h)
             week, tow = int(t_true // WEEK_S), t_true % WEEK_S
             pred = source.engine.predict_satellites(week, tow, rx, systems)
@@ -229,10 +231,7 @@ def simulate_track(scenario: Scenario, city, track: Track, t0: float, out_dir: P
             rows, sats = [], []
             # Each satellite against the skyline in its own direction: the 1° skymask sample
             # beside it can lie across a building's edge (a GEO at 179.5° read the 180° ray).
-            try:
-                skyline = city.skyline_enu(*enu, pred["azimuth_deg"]) if len(pred) else np.zeros(0)
-            except ValueError:  # inside a building, as the mask above
-                skyline = np.full(len(pred), 90.0)
+            skyline = horizon.skyline(pred["azimuth_deg"])
             for p, boundary in zip(pred, skyline.tolist()):
                 el, az = float(p["elevation_deg"]), float(p["azimuth_deg"])
                 if el <= 0.0:
