@@ -43,7 +43,7 @@ target_link_libraries(skyvis_core_tiny PUBLIC Eigen3::Eigen)
 target_compile_definitions(skyvis_core_tiny PUBLIC
   SKYVIS_MAX_MEASUREMENTS=8 SKYVIS_MAX_NAVSAT_SVS=8 SKYVIS_MAX_MONVER_EXTENSIONS=2
   SKYVIS_MAX_MESSAGE_TYPES=3 SKYVIS_MAX_SFRBX_WORDS=10 SKYVIS_MAX_GLONASS_SATS=1
-  SKYVIS_MAX_SKYMASK_POINTS=16 SKYVIS_MAX_CLOCK_SYSTEMS=2)
+  SKYVIS_MAX_SKYMASK_POINTS=16 SKYVIS_MAX_CLOCK_SYSTEMS=2 SKYVIS_MAX_SOLVE_SATELLITES=4)
 target_compile_options(skyvis_core_tiny PRIVATE -fno-exceptions)
 add_executable(test_capacity test_capacity.cpp $<TARGET_OBJECTS:skyvis_test_main>)
 target_link_libraries(test_capacity PRIVATE skyvis_core_tiny doctest::doctest)

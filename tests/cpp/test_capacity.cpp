@@ -2,9 +2,11 @@
 /// @brief With tiny capacities (see CMakeLists), overflow is counted, never silent.
 #include <doctest/doctest.h>
 
+#include <functional>
 #include <memory>
 
 #include "skyvis/engine.hpp"
+#include "skyvis/nav/rinex_nav.hpp"
 #include "skyvis/skymask/skymask_stage.hpp"
 #include "skyvis/ubx/decode.hpp"
 #include "test_support.hpp"
@@ -168,8 +170,94 @@ TEST_CASE("satellites_of_a_system_beyond_the_clock_slots_are_counted") {
   engine->flush(sink);
   CHECK(sink.used_beyond == 0);
   REQUIRE(sink.beyond > 0);
-  // Every tracked Galileo / BeiDou satellite with a usable set is among the dropped (the 8
-  // measurements' candidate list never fills: kMaxSolveSatellites is 8 too).
-  CHECK(sink.dropped == sink.beyond);
+  // Every Galileo / BeiDou candidate is among the dropped (with the satellites over the 4
+  // candidate places, which the sky table shows without has_ephemeris).
+  CHECK(sink.dropped >= sink.beyond);
   CHECK(engine->stats().dropped_solve_satellites == sink.dropped);
+}
+
+TEST_CASE("the_candidate_places_go_to_the_solvable_systems_first") {
+  // Found in review: satellites beyond the clock slots took candidate places before solvable
+  // ones. The bundled log twice, each RAWX cut to its L1-band signals, three of Galileo and
+  // BeiDou first and then to the 8 this build holds, so in RAWX order they would take three of
+  // the 4 candidate places
+  // (SKYVIS_MAX_SOLVE_SATELLITES=4); and the same log without them. Adding them must displace
+  // no solvable satellite: the candidates of the solvable systems (tracked rows with
+  // has_ephemeris) and the fix are the same in both.
+  static_assert(skyvis::kMaxSolveSatellites == 4, "built with SKYVIS_MAX_SOLVE_SATELLITES=4");
+  skyvis::test::Bytes d;
+  REQUIRE(skyvis::test::read_file(skyvis::test::bundled_log(), d));
+  const std::string nav = skyvis::test::bundled_log().substr(0, skyvis::test::bundled_log().size() - 3) + "nav";
+  const auto other_clock = [](std::uint8_t g) { return g == 2 || g == 3; };  // Galileo, BeiDou
+  const auto rewrite = [&](bool keep_other) {
+    skyvis::test::Bytes log;
+    for (const auto& f : skyvis::test::reference_scan(d, 8192)) {
+      skyvis::test::Bytes p = f.payload;
+      if (f.cls == 0x02 && f.id == 0x15 && p.size() >= 16) {  // RXM-RAWX: 16-byte head, 32 per signal
+        std::vector<skyvis::test::Bytes> first, then;
+        for (std::size_t k = 16; k + 32 <= p.size(); k += 32) {
+          const std::uint8_t g = p[k + 20], sig = p[k + 22];
+          const bool l1 = sig == 0 || (other_clock(g) && sig == 1);  // L1C/A, L1OF, E1C/B, B1I D1/D2
+          if (l1 && g != 1) (other_clock(g) ? first : then).emplace_back(p.begin() + k, p.begin() + k + 32);
+        }
+        if (first.size() > 3) first.resize(3);  // room left for solvable ones
+        first.insert(first.end(), then.begin(), then.end());
+        if (first.size() > skyvis::kMaxMeasurements) first.resize(skyvis::kMaxMeasurements);
+        p.resize(16);
+        std::uint8_t n = 0;
+        for (const auto& m : first) {
+          if (!keep_other && other_clock(m[20])) continue;
+          p.insert(p.end(), m.begin(), m.end());
+          ++n;
+        }
+        p[11] = n;  // numMeas
+      }
+      const skyvis::test::Bytes frame = skyvis::test::make_frame(f.cls, f.id, p);
+      log.insert(log.end(), frame.begin(), frame.end());
+    }
+    return log;
+  };
+  struct Epoch {
+    std::vector<int> solvable;  // gnssId * 256 + svId of the solvable systems' candidates
+    bool fix = false;
+    double ecef[3] = {};
+    std::size_t other = 0;
+  };
+  struct Collect final : skyvis::EpochSink {
+    std::function<bool(std::uint8_t)> other_clock;
+    std::vector<Epoch> epochs;
+    void on_epoch(const skyvis::EpochResult& e) override {
+      Epoch x;
+      for (const auto& s : e.sats) {
+        if (!s.tracked || !s.has_ephemeris) continue;
+        if (other_clock(s.gnss_id)) ++x.other;
+        else x.solvable.push_back(s.gnss_id * 256 + s.sv_id);
+      }
+      x.fix = e.solution.fix;
+      for (int k = 0; k < 3; ++k) x.ecef[k] = e.solution.ecef_m[k];
+      epochs.push_back(x);
+    }
+  };
+  Collect with, without;
+  with.other_clock = without.other_clock = other_clock;
+  for (auto* c : {&with, &without}) {
+    const skyvis::test::Bytes log = rewrite(c == &with);
+    auto engine = std::make_unique<skyvis::Engine>();
+    // Every GPS set from the first epoch on (the log's own arrive over 30 s, a few at a time).
+    skyvis::nav::RinexNavStats st;
+    REQUIRE(skyvis::nav::load_rinex_nav_file(nav.c_str(), engine->ephemerides(), &st) == skyvis::Status::Ok);
+    engine->feed(log.data(), log.size(), *c);
+    engine->flush(*c);
+  }
+  REQUIRE(with.epochs.size() == without.epochs.size());
+  std::size_t full = 0;
+  for (std::size_t k = 0; k < with.epochs.size(); ++k) {
+    const Epoch &a = with.epochs[k], &b = without.epochs[k];
+    CHECK(a.solvable == b.solvable);
+    CHECK(a.fix == b.fix);
+    for (int i = 0; i < 3; ++i) CHECK(a.ecef[i] == b.ecef[i]);
+    full += a.solvable.size() + a.other == skyvis::kMaxSolveSatellites && !a.solvable.empty();
+  }
+  // The order mattered: the 4 places were all taken, with Galileo / BeiDou left over.
+  REQUIRE(full > 10);
 }
