@@ -117,6 +117,24 @@ def solution_fields(epoch: EpochResult) -> dict:
     }
 
 
+#: Decimals of the receiver's own fix in the output: its messages' resolution (NAV-PVT 1e-7°,
+#: mm; NAV-SOL cm; pDOP 0.01), not the binary noise of their float conversion.
+_RECEIVER_DIGITS = {"lat_deg": 9, "lon_deg": 9, "height_m": 3, "h_acc_m": 3, "v_acc_m": 3, "pdop": 2}
+
+
+def receiver_fields(receiver: Optional[dict]) -> Optional[dict]:
+    """The receiver's own fix (EpochResult.receiver) as written out, its numbers rounded."""
+    if receiver is None:
+        return None
+    out = dict(receiver)
+    for key, digits in _RECEIVER_DIGITS.items():
+        if key in out:
+            out[key] = _num(out[key], digits)
+    if "ecef_m" in out:
+        out["ecef_m"] = [_num(v, 3) for v in out["ecef_m"]]
+    return out
+
+
 def epoch_record(epoch: EpochResult) -> dict:
     """One JSON-lines object (schema in the README)."""
     record = {
@@ -127,7 +145,7 @@ def epoch_record(epoch: EpochResult) -> dict:
     }
     record.update(solution_fields(epoch))
     record.update({
-        "receiver": epoch.receiver,
+        "receiver": receiver_fields(epoch.receiver),
         "receiver_clock": epoch.receiver_clock,
         "dropped_measurements": epoch.dropped_measurements,
         "dropped_satellites": epoch.dropped_sky_satellites,
@@ -187,7 +205,7 @@ class CsvWriter:
         self.writer.writerow(CSV_EPOCH_FIELDS + self.fields + CSV_TAIL_FIELDS)
 
     def write(self, epoch: EpochResult) -> None:
-        rx = epoch.receiver or {}
+        rx = receiver_fields(epoch.receiver) or {}
         sol = solution_fields(epoch)
         head = [epoch.week, f"{epoch.tow:.7f}", epoch.time_utc or "", int(sol["fix"]), sol["reason"] or "",
                 _blank(sol["lat"]), _blank(sol["lon"]), _blank(sol["height"]), sol["nsat_used"], _blank(sol["pdop"]),

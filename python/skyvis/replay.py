@@ -121,9 +121,9 @@ def replay(
         the damaged frames are lost; "raise" raises ParseError at the first one.
     require_frames: raise SourceError at the end if the input held no UBX frame at all.
     progress: called after every chunk as progress(bytes_done, bytes_total_or_None, engine).
-    stop: called before each chunk (UBX) or epoch (RINEX) is read; once it returns True the
-        replay ends as at the end of the input, so every epoch the engine has counted is still
-        yielded (the CLI's first Ctrl-C).
+    stop: called before each chunk (UBX) or epoch (RINEX) is read, and every 0.2 s while
+        stdin or a FIFO is silent; once it returns True the replay ends as at the end of the
+        input, so every epoch the engine has counted is still yielded (the CLI's Ctrl-C).
     engine_options: passed to :class:`Engine` (mode, weighting, elevation_mask_deg, systems, ...)
         when no ``engine`` is given.
     """
@@ -197,7 +197,7 @@ def _replay_ubx(source, nav: list, engine: Engine, prescan: Optional[bool], on_e
         load_nav_files(engine, nav, centre)
     else:
         load_nav_files(Engine(positioning=False), nav, None)  # a bad file fails before the input is read
-    with open_source(source) as src:
+    with open_source(source, stop) as src:
         chunks: Iterable[bytes] = iter(lambda: b"" if stop() else src.read(CHUNK_SIZE), b"")
         if nav and centre is None:
             # A stream, or no first pass: read on until the first epoch gives the time to load

@@ -5,10 +5,11 @@ from __future__ import annotations
 import gzip
 import io
 import os
+import select
 import stat
 import sys
 import zlib
-from typing import BinaryIO, Optional, Union
+from typing import BinaryIO, Callable, Optional, Union
 
 from skyvis.errors import SourceError
 
@@ -64,15 +65,20 @@ class ByteSource:
         self.close()
 
 
-def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
-    """Open a path ("-" is stdin) or wrap a binary file object. Raises SourceError."""
+def open_source(source: Union[PathLike, BinaryIO], stop: Optional[Callable[[], bool]] = None) -> ByteSource:
+    """Open a path ("-" is stdin) or wrap a binary file object. Raises SourceError.
+
+    stop: for stdin and FIFOs, polled while they are silent; once it returns True a read
+    returns b"", as at the end of the input (a blocked read would never see it)."""
     if hasattr(source, "read"):
         return ByteSource(source, getattr(source, "name", "<stream>"), None, owned=False)
     path = os.fspath(source)
     if path == "-":
         if sys.stdin is None:
             raise SourceError("standard input is closed")
-        return _detect_gzip(sys.stdin.buffer, "<stdin>", None, owned=False)
+        # Unbuffered beneath us, so that "no bytes on the descriptor" means none at all.
+        stdin = getattr(sys.stdin.buffer, "raw", sys.stdin.buffer)
+        return _detect_gzip(stdin, "<stdin>", None, owned=False, stop=stop)
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -81,22 +87,27 @@ def open_source(source: Union[PathLike, BinaryIO]) -> ByteSource:
         raise SourceError(f"cannot open {path}: {exc.strerror}") from None
     if stat.S_ISDIR(st.st_mode):
         raise SourceError(f"{path} is a directory, not a UBX log")
+    regular = stat.S_ISREG(st.st_mode)
     try:
-        f = open(path, "rb")
+        f = open(path, "rb", buffering=-1 if regular else 0)
     except OSError as exc:
         raise SourceError(f"cannot open {path}: {exc.strerror}") from None
-    return _detect_gzip(f, path, st.st_size if stat.S_ISREG(st.st_mode) else None, owned=True)
+    return _detect_gzip(f, path, st.st_size if regular else None, owned=True, stop=stop)
 
 
 class _Prefixed(io.RawIOBase):
     """Bytes already read from a stream, then the rest of it: a pipe cannot seek back."""
 
-    def __init__(self, head: bytes, rest: BinaryIO, owned: bool) -> None:
+    def __init__(self, head: bytes, rest: BinaryIO, owned: bool, stop: Optional[Callable[[], bool]] = None) -> None:
         super().__init__()
-        self._head, self._rest, self._owned = head, rest, owned
+        self._head, self._rest, self._owned, self._stop = head, rest, owned, stop
 
     def readable(self) -> bool:
         return True
+
+    def put_back(self, head: bytes) -> None:
+        """Bytes read through this object to be read again first."""
+        self._head = head + self._head
 
     def close(self) -> None:
         if self._owned and not self.closed:
@@ -108,22 +119,45 @@ class _Prefixed(io.RawIOBase):
             n = min(len(buf), len(self._head))
             buf[:n], self._head = self._head[:n], self._head[n:]
             return n
+        if self._stop is not None and not self._wait():
+            return 0  # stopped: the end of the input
         data = getattr(self._rest, "read1", self._rest.read)(len(buf))
         buf[: len(data)] = data
         return len(data)
 
+    def _wait(self) -> bool:
+        """Until the descriptor has bytes (or its end): True; False once stop() says so."""
+        try:
+            fd = self._rest.fileno()
+        except (OSError, AttributeError, ValueError, io.UnsupportedOperation):
+            return True  # nothing to poll: read (and block) as before
+        while not self._stop():
+            try:
+                if select.select([fd], [], [], POLL_S)[0]:
+                    return True
+            except (OSError, ValueError):  # not pollable (a Windows pipe)
+                return True
+        return False
 
-def _detect_gzip(f: BinaryIO, name: str, size: Optional[int], owned: bool) -> ByteSource:
+
+#: How often a silent pipe's reader asks its stop [s].
+POLL_S = 0.2
+
+
+def _detect_gzip(f: BinaryIO, name: str, size: Optional[int], owned: bool,
+                 stop: Optional[Callable[[], bool]] = None) -> ByteSource:
     """Gzip by content (its magic bytes). Files are peeked; a pipe or FIFO may deliver one byte
     at a time, so its first two are read and put back in front of the rest."""
     try:
         if size is not None and isinstance(f, io.BufferedReader):
             head = f.peek(2)[:2]
         else:
+            raw = _Prefixed(b"", f, owned, stop)  # the first bytes wait as politely as the rest
             head = b""
-            while len(head) < 2 and (more := getattr(f, "read1", f.read)(2 - len(head))):
+            while len(head) < 2 and (more := raw.read(2 - len(head))):
                 head += more
-            f = io.BufferedReader(_Prefixed(head, f, owned))
+            raw.put_back(head)
+            f = io.BufferedReader(raw)
     except OSError as exc:
         raise SourceError(f"cannot read {name}: {exc.strerror or exc}") from None
     if head == _GZIP_MAGIC:

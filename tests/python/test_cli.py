@@ -97,6 +97,25 @@ def test_receiver_fix_attached_from_nav_pvt():
         assert e.sky_view is not None and len(e.sky_view) > 0
 
 
+def test_the_receivers_fix_is_written_at_its_messages_resolution():
+    # JSON lines carried the float conversion's noise (lon −121.31403019999999, hAcc
+    # 0.7330000400543213); they now equal NAV-PVT's scaled integers as pyubx2 reads them.
+    path = SHARED_UBX / "zed_f9t_rawx_navsat_5min.ubx.gz"
+    if not path.exists():
+        import pytest
+        pytest.skip("../shared/data absent")
+    reader = UBXReader(io.BytesIO(read_bytes(path)), protfilter=UBX_PROTOCOL, validate=1)
+    pvts = [p for _r, p in reader if p is not None and p.identity == "NAV-PVT"]
+    proc = run_cli(path, "-q")
+    records = [json.loads(line)["receiver"] for line in proc.stdout.decode().splitlines()]
+    assert len(records) == len(pvts) == 299
+    for rx, pvt in zip(records, pvts):
+        assert rx["lat_deg"] == round(pvt.lat, 9) and rx["lon_deg"] == round(pvt.lon, 9)
+        assert rx["height_m"] == round(pvt.height / 1000, 3)
+        assert rx["h_acc_m"] == round(pvt.hAcc / 1000, 3) and rx["v_acc_m"] == round(pvt.vAcc / 1000, 3)
+        assert rx["pdop"] == round(pvt.pDOP, 2)
+
+
 def test_the_summary_counts_the_first_pass_ephemerides():
     """The first pass hands its sets to the replay; the summary counts them as stored. The
     bundled log holds exactly 3 complete GPS ephemerides (../shared/data/README.md: "Only 3

@@ -276,6 +276,8 @@ def _check_output(args: argparse.Namespace) -> None:
         return
     if os.path.isdir(args.output):
         raise SkyvisError(f"cannot write {args.output}: Is a directory")
+    if args.output.endswith(("/", os.sep)):  # names a directory that is not there
+        raise SkyvisError(f"cannot write {args.output}: No such directory {os.path.abspath(args.output)}")
     parent = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(parent):
         raise SkyvisError(f"cannot write {args.output}: No such directory {parent}")
@@ -375,12 +377,15 @@ def _check_options(args: argparse.Namespace, serial_mode: bool) -> None:
 class _StopOnInterrupt:
     """The first Ctrl-C asks the source to end as at the end of its input, so every epoch the
     engine has already counted is written (a KeyboardInterrupt would drop the rest of a chunk's
-    epochs); a second one interrupts at once. Only over Python's own default handler: an ignored
-    SIGINT (a background job of a script) stays ignored, and a host's own handler stays its own;
-    inert off the main thread (no signal handlers there)."""
+    epochs); every source polls it, a silent pipe too, so the input ends within a read timeout.
+    A second one asks the same and to skip what would follow the input (the plots), still
+    without dropping an epoch; a third interrupts at once. Only over Python's own default
+    handler: an ignored SIGINT (a background job of a script) stays ignored, and a host's own
+    handler stays its own; inert off the main thread (no signal handlers there)."""
 
     def __init__(self) -> None:
         self.requested = False
+        self.hurry = False  # the second Ctrl-C
         self._previous = None
 
     def __enter__(self) -> "_StopOnInterrupt":
@@ -393,8 +398,10 @@ class _StopOnInterrupt:
         return self
 
     def _handle(self, signum, frame) -> None:
+        if self.requested:
+            self.hurry = True
+            signal.signal(signal.SIGINT, self._previous)
         self.requested = True
-        signal.signal(signal.SIGINT, self._previous)
 
     def __exit__(self, *exc) -> None:
         if self._previous is not None:
@@ -419,6 +426,8 @@ class _Output:
         except BrokenPipeError:
             raise
         except OSError as exc:
+            if self.out is sys.stdout:  # what stays in its buffer would fail again at exit
+                _discard(sys.stdout)
             raise SkyvisError(f"cannot write {self._args.output or 'to standard output'}: "
                               f"{exc.strerror or exc}") from None
 
@@ -429,10 +438,15 @@ class _Output:
         return self.writer
 
     def write(self, epoch) -> None:
-        self._guard(lambda: self._open().write(epoch))
+        def write_now():  # each epoch out as it is decoded: a live reader waits for no block
+            self._open().write(epoch)
+            self.out.flush()
+
+        self._guard(write_now)
 
     def finish(self, engine: Engine) -> None:
         self._guard(lambda: _finish(self._open(), engine, self._args))
+        self._guard(self.out.flush)  # stdout too: a full disk said here, not at exit
         if self.out is not None and self.out is not sys.stdout:
             out, self.out = self.out, None
             self._guard(out.close)
@@ -490,7 +504,9 @@ def _warn_unused_inputs(engine: Engine, args: argparse.Namespace, serial_mode: b
                              f"{'the --nav files' if args.nav else 'the log'}: {name} is not used\n")
     if stats["epochs"] > 0 and stats["epochs_with_fix"] == 0 and not any(counts.values()):
         hint = "" if args.nav else ": give --nav with RINEX navigation files of the log's day"
-        where = "the observation file" if stats["frames"] == 0 else "the log (no RXM-SFRBX)"
+        sfrbx = sum(n for _, _, name, n in stats["messages"] if name == "RXM-SFRBX")
+        where = ("the observation file" if stats["frames"] == 0 else "the log (no RXM-SFRBX)" if sfrbx == 0
+                 else f"the log (its {sfrbx} RXM-SFRBX frames complete none: a set takes 18-36 s of them)")
         where += " nor in the --nav files" if args.nav else ""
         sys.stderr.write(f"{PROG}: warning: no broadcast ephemeris for any satellite in {where}{hint}; "
                          "no epoch has a position\n")
@@ -589,7 +605,7 @@ def run(args: argparse.Namespace) -> int:
         except SerialLost as exc:
             _error(str(exc))
             code = EXIT_LOST
-        except KeyboardInterrupt:  # the second Ctrl-C
+        except KeyboardInterrupt:  # the third Ctrl-C
             for epoch in engine.flush():
                 output.write(epoch)
             code = EXIT_INTERRUPTED
@@ -605,7 +621,9 @@ def run(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 sys.stderr.write(f"{PROG}: warning: {exc}: its LEO labels are another place's\n")
         _warn_unused_inputs(engine, args, serial_mode, measured_systems)
-        if args.plot:
+        if args.plot and stop.hurry:
+            sys.stderr.write(f"{PROG}: interrupted twice: no plots written\n")
+        elif args.plot:
             from skyvis.plot import reference_coverage, write_plots
 
             if reference is not None and records and reference_coverage(records, reference) == 0:
@@ -631,7 +649,20 @@ def run(args: argparse.Namespace) -> int:
     return code
 
 
+def _discard(stream) -> None:
+    """Point a standard stream's descriptor at /dev/null: what its buffer still holds is then
+    written there at exit instead of failing again ("Exception ignored ...", exit 120)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stream.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        pass
+
+
 def main(argv: Optional[list[str]] = None) -> int:
+    if sys.stderr is None:  # started with stderr closed (2>&-): its messages go nowhere
+        sys.stderr = open(os.devnull, "w")
     args = build_parser().parse_args(argv)
     try:
         return run(args)
@@ -641,12 +672,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:
-        # Output closed early (e.g. piped into head): stop quietly.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        # The reader closed the output or stderr early (piped into head): stop quietly, however
+        # the tool was started.
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                _discard(stream)
         return EXIT_OK
 
 
 if __name__ == "__main__":
-    signal.signal(signal.SIGPIPE, signal.SIG_DFL) if hasattr(signal, "SIGPIPE") else None
     sys.exit(main())
