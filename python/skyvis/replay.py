@@ -122,8 +122,9 @@ def replay(
     require_frames: raise SourceError at the end if the input held no UBX frame at all.
     progress: called after every chunk as progress(bytes_done, bytes_total_or_None, engine).
     stop: called before each chunk (UBX) or epoch (RINEX) is read, and every 0.2 s while
-        stdin or a FIFO is silent; once it returns True the replay ends as at the end of the
-        input, so every epoch the engine has counted is still yielded (the CLI's Ctrl-C).
+        stdin or a FIFO has no bytes for the next read; once it returns True the replay ends as
+        at the end of the input, so every epoch the engine has counted is still yielded (the
+        CLI's Ctrl-C).
     engine_options: passed to :class:`Engine` (mode, weighting, elevation_mask_deg, systems, ...)
         when no ``engine`` is given.
     """

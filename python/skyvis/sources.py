@@ -76,9 +76,9 @@ def open_source(source: Union[PathLike, BinaryIO], stop: Optional[Callable[[], b
     if path == "-":
         if sys.stdin is None:
             raise SourceError("standard input is closed")
-        # Unbuffered beneath us, so that "no bytes on the descriptor" means none at all.
-        stdin = getattr(sys.stdin.buffer, "raw", sys.stdin.buffer)
-        return _detect_gzip(stdin, "<stdin>", None, owned=False, stop=stop)
+        # Read with read1 only, which never leaves bytes in its buffer that the descriptor's
+        # poll could not see (bytes a caller read into it before are returned first).
+        return _detect_gzip(sys.stdin.buffer, "<stdin>", None, owned=False, stop=stop)
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -126,18 +126,22 @@ class _Prefixed(io.RawIOBase):
         return len(data)
 
     def _wait(self) -> bool:
-        """Until the descriptor has bytes (or its end): True; False once stop() says so."""
+        """Until the descriptor has bytes (or its end): True; False once stop() says so. stop()
+        is asked only while the stream is silent."""
         try:
             fd = self._rest.fileno()
         except (OSError, AttributeError, ValueError, io.UnsupportedOperation):
             return True  # nothing to poll: read (and block) as before
-        while not self._stop():
+        timeout = 0.0
+        while True:
             try:
-                if select.select([fd], [], [], POLL_S)[0]:
+                if select.select([fd], [], [], timeout)[0]:
                     return True
             except (OSError, ValueError):  # not pollable (a Windows pipe)
                 return True
-        return False
+            if self._stop():
+                return False
+            timeout = POLL_S
 
 
 #: How often a silent pipe's reader asks its stop [s].

@@ -44,7 +44,8 @@ def _counted_epochs(err: str) -> int:
 @pytest.mark.parametrize("fmt", ["nmea", "csv", "jsonl"])
 def test_each_epoch_is_written_while_the_input_is_still_open(fmt):
     # A third of the log, then the pipe stays open and silent: its epochs must come out now,
-    # not at the end of the input (NMEA's small lines waited in an 8 KB buffer till EOF).
+    # not at the end of the input (NMEA's small lines waited in an 8 KB buffer till EOF; this
+    # log's JSON lines are longer than that buffer, so jsonl passed before too: a guard).
     sent = read_bytes(BUNDLED_LOG)[: len(read_bytes(BUNDLED_LOG)) // 3]
     # Every epoch but the last is complete (the log has no NAV-EOE: an epoch ends at the next
     # RXM-RAWX), counted by pyubx2.
@@ -123,17 +124,38 @@ def test_a_reader_that_goes_away_ends_the_run_quietly_with_0():
         lines = proc.stderr.decode().strip().splitlines()
         assert lines[-1] == "0", lines
         assert "Traceback" not in proc.stderr.decode() and "Exception ignored" not in proc.stderr.decode()
-    # stderr's reader gone before the counters: still 0, and the output file complete.
-    proc = subprocess.run(f"{' '.join(CLI)} {BUNDLED_LOG} -o /dev/null 2>&1 | true; echo ${{PIPESTATUS[0]}}",
+
+def test_a_stderr_reader_that_goes_away_leaves_the_output_complete(tmp_path):
+    # stderr's reader gone before the counters (exit 120 before): still 0, every epoch written.
+    out = tmp_path / "out.jsonl"
+    proc = subprocess.run(f"{' '.join(CLI)} {BUNDLED_LOG} -o {out} 2>&1 | true; echo ${{PIPESTATUS[0]}}",
                           shell=True, executable="/bin/bash", capture_output=True, env=_env(), timeout=300)
     assert proc.stdout.decode().strip() == "0"
+    assert out.read_text().count("\n") == 75
+
+
+def test_ctrl_c_while_a_fifo_waits_for_its_writer_stops_at_once(tmp_path):
+    # open() of a FIFO blocks until a writer comes: nothing is read yet, so the first SIGINT
+    # ends the run (it took three: the first two only asked the unopened source to stop).
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    proc = subprocess.Popen([*CLI, str(fifo), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
+    time.sleep(2.0)  # started and blocked in open()
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert out == b"" and b"Traceback" not in err
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 @pytest.mark.parametrize("fmt", ["summary", "jsonl"])
 def test_a_full_disk_at_the_end_is_one_error_line_and_exit_2(fmt):
     # The summary is written at the end only: its failure came at exit, as exit 120 and an
-    # "Exception ignored" traceback after the error line.
+    # "Exception ignored" traceback after the error line (jsonl, failing at its first epoch,
+    # was right before too: a guard).
     with open("/dev/full", "w") as full:
         proc = subprocess.run([*CLI, str(BUNDLED_LOG), "--format", fmt, "-q"], stdout=full, stderr=subprocess.PIPE,
                               env=_env(), timeout=300)

@@ -379,13 +379,15 @@ class _StopOnInterrupt:
     engine has already counted is written (a KeyboardInterrupt would drop the rest of a chunk's
     epochs); every source polls it, a silent pipe too, so the input ends within a read timeout.
     A second one asks the same and to skip what would follow the input (the plots), still
-    without dropping an epoch; a third interrupts at once. Only over Python's own default
+    without dropping an epoch; a third interrupts at once, and so does the first before the
+    source is read at all (an open() waiting for a FIFO's writer). Only over Python's own default
     handler: an ignored SIGINT (a background job of a script) stays ignored, and a host's own
     handler stays its own; inert off the main thread (no signal handlers there)."""
 
     def __init__(self) -> None:
         self.requested = False
         self.hurry = False  # the second Ctrl-C
+        self.asked = False  # the source has asked (it is being read)
         self._previous = None
 
     def __enter__(self) -> "_StopOnInterrupt":
@@ -398,6 +400,8 @@ class _StopOnInterrupt:
         return self
 
     def _handle(self, signum, frame) -> None:
+        if not self.asked:  # nothing read yet (a FIFO waiting for its writer): nothing to keep
+            raise KeyboardInterrupt
         if self.requested:
             self.hurry = True
             signal.signal(signal.SIGINT, self._previous)
@@ -408,6 +412,7 @@ class _StopOnInterrupt:
             signal.signal(signal.SIGINT, self._previous)
 
     def __call__(self) -> bool:
+        self.asked = True
         return self.requested
 
 
@@ -680,5 +685,16 @@ def main(argv: Optional[list[str]] = None) -> int:
         return EXIT_OK
 
 
+def console_main() -> int:
+    """The skyvis-stream program: main(), and then a Ctrl-C (the second of two quick ones) no
+    longer turns the run's exit code into a death by SIGINT. Not for in-process callers of
+    main(), whose SIGINT stays theirs."""
+    try:
+        return main()
+    finally:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())

@@ -610,8 +610,9 @@ class Horizon:
         # inside the edge's arc [lo, hi] (circularly): each azimuth meets only the few edges of
         # its bin, not all of them (a Shibuya point has ~2 500).
         start, edges = self._bin_index()
-        b = np.floor(az).astype(np.int64) % SKYMASK_BINS
-        count = start[b + 1] - start[b]
+        finite = np.isfinite(az)  # NaN / ±inf meet no edge: 0°
+        b = np.floor(np.mod(np.where(finite, az, 0.0), 360.0)).astype(np.int64) % SKYMASK_BINS
+        count = np.where(finite, start[b + 1] - start[b], 0)
         i = np.repeat(np.arange(az.size), count)
         first = np.cumsum(count) - count
         j = edges[start[b][i] + np.arange(i.size) - first[i]]
