@@ -155,3 +155,20 @@ TEST_CASE("the_combined_estimate_is_the_mean_of_the_spline_and_the_svm") {
   bad_svm.sigma_deg = 3.0f;
   CHECK(skyvis::skymask::estimate_combined(spline, *svm, pts, 40, sp, bad_svm, c) == Status::InvalidArgument);
 }
+
+TEST_CASE("the_firmware_defaults_are_the_papers") {
+  // The engine's Python side passes its own SPLINE_DEFAULTS; a firmware build takes these.
+  // Paper 000: 10° windows, 5 satellites, Table 2's 60° / 120° gaps with 85° virtual LOS
+  // satellites, k = 100 (eqs. 3–4), ele_bias 3° (eq. 7); the building default is skyvis' 5°
+  // (the Python defaults' too); paper 001: p ≥ 0.7.
+  const SplineParams s;
+  CHECK(s.window_deg == 10.0f);
+  CHECK(s.min_selected == 5);
+  CHECK(s.middle_gap_deg == 60.0f);
+  CHECK(s.large_gap_deg == 120.0f);
+  CHECK(s.sky_default_deg == 85.0f);
+  CHECK(s.building_default_deg == 5.0f);
+  CHECK(s.k == 100.0f);
+  CHECK(s.ele_bias_deg == 3.0f);
+  CHECK(SvmSkymaskParams{}.p_min == doctest::Approx(0.7));
+}
