@@ -74,6 +74,23 @@ def test_svm_estimate_follows_the_skyline():
     assert np.corrcoef(est, SKYLINE)[0, 1] > 0.6
 
 
+def test_svm_boundary_stands_where_its_points_are():
+    # A wall centred on 135° (NLOS up to 50° within ±45°, 10° elsewhere), sampled symmetrically
+    # about it: the mask must be symmetric about 135° too. Element i is azimuth i + 1°; a
+    # mutation audit found the read-out one column off (the whole mask 1° round) passing every
+    # test, the rotation tests being blind to a constant shift. Here it breaks the symmetry by 25°.
+    off = np.arange(1.5, 180, 6.0)
+    az = np.repeat(np.concatenate([135 + off, 135 - off]) % 360, 5)
+    el = np.tile([5.0, 20.0, 35.0, 55.0, 75.0], off.size * 2)
+    wall = np.where(np.abs((az - 135 + 180) % 360 - 180) < 45, 50.0, 10.0)
+    mask = sm.estimate(az, el, el > wall, method="svm")
+    d = np.arange(1, 90)
+    right = np.interp((135 + d) % 360, AZ, mask, period=360)
+    left = np.interp((135 - d) % 360, AZ, mask, period=360)
+    assert np.abs(right - left).max() < 0.5
+    assert mask[134] > 40.0 and mask[314] < 20.0  # the wall at 135°, open sky opposite
+
+
 def test_svm_adapts_to_distinct_directions_not_points():
     """σ = clamp(20°·(40/N)^⅓, 12°, 20°) and the anchor step (15° below 150, 30° from 150) count
     distinct 5° cells: 300 points on 30 short tracks (ten each within one cell, as accumulated
@@ -379,6 +396,18 @@ def test_accumulator_window_thinning_and_labels():
     zero.add(0, [10.0, 20.0], [10.0, 20.0], [True, True])
     zero.add(1, [30.0], [30.0], [False])
     assert list(zero.points()[0]) == [30.0]
+
+
+def test_accumulator_time_repeated_is_not_time_going_back():
+    # Two batches at one time (a repeated epoch, or a caller adding a second constellation):
+    # only a time earlier than the last starts a new recording (a mutation audit found `<=`
+    # passing every test).
+    acc = sm.Accumulator(window_s=10)
+    assert acc.add(5.0, [100.0], [40.0], [True]) is False
+    assert acc.add(5.0, [200.0], [20.0], [False]) is False  # nothing cleared
+    assert sorted(acc.points()[0].tolist()) == [100.0, 200.0]
+    assert acc.add(4.0, [300.0], [30.0], [True]) is True  # earlier: cleared, counted
+    assert acc.points()[0].tolist() == [300.0]
 
 
 def test_accumulator_motion_reset_needs_consecutive_positions():
