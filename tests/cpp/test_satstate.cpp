@@ -593,6 +593,15 @@ TEST_CASE("BDS Klobuchar: hand-evaluated zenith case, BDT, obliquity, fallback")
   REQUIRE(bds_klobuchar_delay(p, rx, 123.0, 90.0, GpsTime{2414, gps_tow}, d) == Status::Ok);
   CHECK(d == doctest::Approx(expected).epsilon(1e-13));
   CHECK(d > 5e-9);
+  // South of the equator the ICD's A2 and A4 take |φM| (BDS-SIS-ICD-B1I §5.2.4.7): Sydney's
+  // zenith at 14:00 local time, where the cosine is 1 (a mutation audit found a signed φM
+  // passing every test, the only case being north).
+  const Geodetic sydney{-33.87 * kDegToRad, 151.2 * kDegToRad, 0.0};
+  const double xs = 33.87 / 180.0;
+  const double A2s = p.alpha[0] + xs * (p.alpha[1] + xs * (p.alpha[2] + xs * p.alpha[3]));
+  const double bdt_sow = 2 * 86400.0 + 50400.0 - 151.2 / 180.0 * 43200.0;  // local 14:00
+  REQUIRE(bds_klobuchar_delay(p, sydney, 10.0, 90.0, GpsTime{2414, bdt_sow + 14.0}, d) == Status::Ok);
+  CHECK(d == doctest::Approx(5e-9 + A2s).epsilon(1e-12));
   // Night at the horizon: 5 ns × 1/sqrt(1 - (6378/6753)^2) ≈ 15.2 ns. With these coefficients
   // A4 is clamped to 172800 s, so the cosine never ends ("day" all day); A4 = 72000 s limits the
   // day to 50400 ± 18000 s and local midnight (BDT) is night.
