@@ -91,6 +91,18 @@ def test_svm_boundary_stands_where_its_points_are():
     assert mask[134] > 40.0 and mask[314] < 20.0  # the wall at 135°, open sky opposite
 
 
+@pytest.mark.parametrize("plane", [45.25, 30.3])
+def test_svm_boundary_between_mirrored_labels_is_their_mirror_plane(plane):
+    # NLOS 3°, 9° and 20° below a plane, LOS as far above it, in every direction: the decision
+    # changes sign on the plane, between two 1° samples of the read-out, whose zero it
+    # interpolates (a mutation audit found the interpolation mirrored in its cell, 0.5° off
+    # here, passing every test).
+    az = np.repeat(np.arange(0.0, 360.0, 8.0), 6)
+    offset = np.tile([3.0, 9.0, 20.0, -3.0, -9.0, -20.0], 45)
+    mask = sm.estimate(az, plane + offset, offset > 0, method="svm")
+    assert np.abs(mask - plane).max() < 0.1
+
+
 def test_svm_adapts_to_distinct_directions_not_points():
     """σ = clamp(20°·(40/N)^⅓, 12°, 20°) and the anchor step (15° below 150, 30° from 150) count
     distinct 5° cells: 300 points on 30 short tracks (ten each within one cell, as accumulated
