@@ -140,7 +140,16 @@ def test_ctrl_c_while_a_fifo_waits_for_its_writer_stops_at_once(tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
     proc = subprocess.Popen([*CLI, str(fifo), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
-    time.sleep(2.0)  # started and blocked in open()
+    wchan, deadline = f"/proc/{proc.pid}/wchan", time.monotonic() + 60.0
+    while time.monotonic() < deadline and proc.poll() is None:  # until it blocks in the FIFO's open()
+        try:
+            if open(wchan).read().strip() == "wait_for_partner":
+                break
+        except OSError:
+            pytest.skip("no /proc/PID/wchan to see the open() block")
+        time.sleep(0.05)
+    else:
+        time.sleep(3.0)  # a kernel that names it otherwise: give it time
     proc.send_signal(signal.SIGINT)
     try:
         out, err = proc.communicate(timeout=10)
