@@ -172,31 +172,40 @@ def test_sky_visibility_of_an_infinite_canyon():
 # --- brute-force ray marcher over Shibuya ----------------------------------------------------
 
 
-@needs_shibuya
-def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
-    paths = building_paths(shibuya)
-    x0, y0, x1, y1 = shibuya.extent_enu()
-    rng = np.random.default_rng(20260517)
+def outdoor_points(city, paths, n: int, seed: int) -> list:
+    """n random points of the model's inner area that no footprint contains."""
+    x0, y0, x1, y1 = city.extent_enu()
+    rng = np.random.default_rng(seed)
     points = []
-    while len(points) < 20:
+    while len(points) < n:
         x, y = rng.uniform(x0 + 40, x1 - 40), rng.uniform(y0 + 40, y1 - 40)
         if not any(p[0].contains_point((x, y)) for p in paths):
             points.append((x, y))
-    refined = 0
-    for x, y in points:
-        z0 = nearest_base(shibuya, x, y) + 1.5
-        r_max = max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
-        coarse = march(paths, x, y, z0, AZ_DEG, 1.004, r_max)  # step 0.4 % of the range
-        mask = shibuya.skymask_enu(x, y, 1.5)
-        # Marcher samples are real obstacle points: the exact boundary is never below them.
-        assert np.all(mask >= coarse - 0.5)
-        # A ray that grazes a corner crosses the footprint over less than one step and the
-        # coarse marcher misses it: re-march those rays alone with 200× finer steps.
-        bad = np.flatnonzero(np.abs(mask - coarse) >= 0.5)
-        refined += len(bad)
-        if len(bad):
-            fine = march(paths, x, y, z0, AZ_DEG[bad], 1.00002, r_max)
-            assert np.abs(mask[bad] - fine).max() < 0.05, (x, y, AZ_DEG[bad])
+    return points
+
+
+def check_against_marcher(city, paths, x: float, y: float, az, elevation) -> int:
+    """Exact skyline elevations at az against the marcher; returns the rays re-marched finer."""
+    x0, y0, x1, y1 = city.extent_enu()
+    z0 = nearest_base(city, x, y) + 1.5
+    r_max = max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
+    coarse = march(paths, x, y, z0, az, 1.004, r_max)  # step 0.4 % of the range
+    # Marcher samples are real obstacle points: the exact boundary is never below them.
+    assert np.all(elevation >= coarse - 0.5)
+    # A ray that grazes a corner crosses the footprint over less than one step and the coarse
+    # marcher misses it: re-march those rays alone with 200× finer steps.
+    bad = np.flatnonzero(np.abs(elevation - coarse) >= 0.5)
+    if len(bad):
+        fine = march(paths, x, y, z0, az[bad], 1.00002, r_max)
+        assert np.abs(elevation[bad] - fine).max() < 0.05, (x, y, az[bad])
+    return len(bad)
+
+
+@needs_shibuya
+def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
+    paths = building_paths(shibuya)
+    refined = sum(check_against_marcher(shibuya, paths, x, y, AZ_DEG, shibuya.skymask_enu(x, y, 1.5))
+                  for x, y in outdoor_points(shibuya, paths, 20, 20260517))
     assert refined < 0.01 * 20 * 360  # grazing rays are rare, not a systematic disagreement
 
 
@@ -206,26 +215,13 @@ def test_skyline_matches_brute_force_marcher_between_whole_degrees(shibuya):
     satellite: it meets each azimuth only with the edges of its 1° bin, so a bin index that
     missed an edge would put the skyline below the marcher's obstacle points."""
     paths = building_paths(shibuya)
-    x0, y0, x1, y1 = shibuya.extent_enu()
     rng = np.random.default_rng(20261224)
-    points = []
-    while len(points) < 8:
-        x, y = rng.uniform(x0 + 40, x1 - 40), rng.uniform(y0 + 40, y1 - 40)
-        if not any(p[0].contains_point((x, y)) for p in paths):
-            points.append((x, y))
-    for x, y in points:
+    for x, y in outdoor_points(shibuya, paths, 8, 20261224):
         az = np.concatenate([rng.uniform(0.0, 360.0, 60), [0.0, 359.999999, 360.0, -0.5, 720.25]])
-        z0 = nearest_base(shibuya, x, y) + 1.5
-        r_max = max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
         sky = shibuya.skyline_enu(x, y, az, 1.5)
         horizon = shibuya.horizon_enu(x, y, 1.5)  # one horizon, asked twice, answers the same
         assert np.array_equal(horizon.skyline(az), sky) and np.array_equal(horizon.skyline(az), sky)
-        coarse = march(paths, x, y, z0, az, 1.004, r_max)
-        assert np.all(sky >= coarse - 0.5)
-        bad = np.flatnonzero(np.abs(sky - coarse) >= 0.5)
-        if len(bad):
-            fine = march(paths, x, y, z0, az[bad], 1.00002, r_max)
-            assert np.abs(sky[bad] - fine).max() < 0.05, (x, y, az[bad])
+        check_against_marcher(shibuya, paths, x, y, az, sky)
 
 
 # --- GeoPackage parsing ----------------------------------------------------------------------
