@@ -38,6 +38,9 @@ def test_jsonl_matches_pyubx2():
             assert sig["pr"] == getattr(msg, f"prMes_{k:02d}")
             assert sig["sv"] == getattr(msg, f"svId_{k:02d}")
             assert sig["cn0"] == getattr(msg, f"cno_{k:02d}")
+            # trkStat's bits (this log's half-cycle bits 2 and 3 differ in 1323 of 2822 signals)
+            assert (sig["pr_valid"], sig["cp_valid"], sig["half_cyc"]) == tuple(
+                bool(getattr(msg, f"{name}_{k:02d}")) for name in ("prValid", "cpValid", "halfCyc"))
             # default classifier: paper 000 eq. 9 at 35 dB-Hz on the satellite's L1 signal
             gnss, sig_id = getattr(msg, f"gnssId_{k:02d}"), getattr(msg, f"sigId_{k:02d}")
             if gnss in (0, 2, 3, 6) and (sig_id == 0 or (gnss in (2, 3) and sig_id == 1)):
@@ -46,6 +49,11 @@ def test_jsonl_matches_pyubx2():
         tracked = {(getattr(msg, f"gnssId_{k:02d}"), getattr(msg, f"svId_{k:02d}")) for k in range(1, msg.numMeas + 1)}
         rows = [s for s in rec["sats"] if s["tracked"]]
         assert len(rows) == len(tracked)
+    # The DOPs of one fix agree with each other (PDOP² = HDOP² + VDOP²: a VDOP that were the
+    # HDOP would not; rounded to 0.01 each).
+    fixes = [r for r in records if r["fix"]]
+    assert fixes and all(abs(r["pdop"] ** 2 - r["hdop"] ** 2 - r["vdop"] ** 2) < 0.03 * r["pdop"] for r in fixes)
+    assert any(abs(r["hdop"] - r["vdop"]) > 0.1 for r in fixes)
     # counters on stderr at the end
     assert "RXM-RAWX" in proc.stderr.decode() and "bad checksum 0" in proc.stderr.decode()
     # GPS week 2414, tow 138487.999, leap 18 → 2026-04-13 14:27:49.999 UTC
@@ -114,6 +122,36 @@ def test_the_receivers_fix_is_written_at_its_messages_resolution():
         assert rx["height_m"] == round(pvt.height / 1000, 3)
         assert rx["h_acc_m"] == round(pvt.hAcc / 1000, 3) and rx["v_acc_m"] == round(pvt.vAcc / 1000, 3)
         assert rx["pdop"] == round(pvt.pDOP, 2)
+
+
+def test_csv_carries_the_receivers_fix(tmp_path):
+    # rx_lat / rx_lon / rx_height per epoch are NAV-PVT's, as pyubx2 reads them.
+    path = SHARED_UBX / "zed_f9t_rawx_navsat_5min.ubx.gz"
+    if not path.exists():
+        import pytest
+        pytest.skip("../shared/data absent")
+    reader = UBXReader(io.BytesIO(read_bytes(path)), protfilter=UBX_PROTOCOL, validate=1)
+    pvts = {round(p.iTOW / 1000): p for _r, p in reader if p is not None and p.identity == "NAV-PVT"}  # 1 Hz
+    out = tmp_path / "sats.csv"
+    assert run_cli(path, "--format", "csv", "-o", out, "-q").returncode == 0
+    rows = list(csv.DictReader(out.open()))
+    assert len({r["tow"] for r in rows}) == len(pvts) == 299
+    for r in rows:
+        pvt = pvts[round(float(r["tow"]))]
+        assert float(r["rx_lat"]) == round(pvt.lat, 9) and float(r["rx_lon"]) == round(pvt.lon, 9)
+        assert float(r["rx_height"]) == round(pvt.height / 1000, 3)
+
+
+def test_csv_sky_visibility_is_the_json_lines_one(tmp_path):
+    out = tmp_path / "sats.csv"
+    assert run_cli(BUNDLED_LOG, "--format", "csv", "-o", out, "-q").returncode == 0
+    records = map(json.loads, run_cli(BUNDLED_LOG, "-q").stdout.decode().splitlines())
+    visibility = {r["tow"]: r["sky_visibility"] for r in records}
+    rows = list(csv.DictReader(out.open()))
+    for r in rows:
+        want = visibility[float(r["tow"])]
+        assert (r["sky_visibility"] == "") if want is None else float(r["sky_visibility"]) == want
+    assert any(r["sky_visibility"] and len(r["sky_visibility"].split(".")[1]) == 4 for r in rows)  # 4 decimals
 
 
 def test_the_summary_counts_the_first_pass_ephemerides():

@@ -50,3 +50,11 @@ def test_poles_and_bad_positions():
             undulation_m(lat, lon)
     with pytest.raises(TypeError, match="numbers"):
         undulation_m("53", 0.0)  # as skyvis.skymask refuses text for angles
+
+
+@pytest.mark.parametrize("lat", [-60.3, -0.5, 35.66, 72.9, 89.6])
+def test_the_grid_is_continuous_across_the_antimeridian(lat):
+    # The grid's last column wraps to its first: a step there would read another row.
+    west, east = undulation_m(lat, 179.999), undulation_m(lat, -179.999)
+    assert abs(west - east) < 0.05
+    assert abs(undulation_m(lat, 179.5) - (undulation_m(lat, 179.0) + undulation_m(lat, 180.0)) / 2) < 1.0

@@ -130,6 +130,8 @@ def test_time_and_date_from_time_utc_with_carry():
     (rmc,) = of(parsed, "RMC")
     assert gga.time == dt.time(0, 0, 0) and rmc.time == dt.time(0, 0, 0)
     assert rmc.date == dt.date(2025, 1, 1)
+    (rmc,) = of(parse_all(epoch_sentences(record(time_utc="2024-05-13T10:00:00.000Z"))), "RMC")
+    assert rmc.date == dt.date(2024, 5, 13)  # day and month apart: ddmmyy, not mmddyy
     r = record(time_utc="2024-05-01T08:07:06.120Z")
     (gga,) = of(parse_all(epoch_sentences(r)), "GGA")
     assert epoch_sentences(r)[1].split(",")[1] == "080706.12"
