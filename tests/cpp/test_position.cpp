@@ -331,3 +331,19 @@ TEST_CASE("positioning settings the solver would refuse every epoch are refused 
   CHECK(engine->set_position_config(pc) == skyvis::Status::Ok);
   CHECK(engine->position_config().solver.raim_alpha == 1e-2);
 }
+
+TEST_CASE("ecef_to_geodetic near and at the poles, from the closed-form ECEF of known points") {
+  // Above 80.2° the height comes from z (the p / cos φ form loses digits); a mutation audit
+  // found its (1 − e²) term unchecked: no test went above 80.2°.
+  for (const double lat_deg : {80.0, 85.0, 89.9, 90.0, -87.5, -90.0}) {
+    for (const double h : {0.0, 1234.5, -50.0}) {
+      const double lat = lat_deg * skyvis::kDegToRad, lon = 33.0 * skyvis::kDegToRad;
+      const double n = skyvis::kWgs84A_m / std::sqrt(1.0 - skyvis::kWgs84E2 * std::sin(lat) * std::sin(lat));
+      const double ecef[3] = {(n + h) * std::cos(lat) * std::cos(lon), (n + h) * std::cos(lat) * std::sin(lon),
+                              (n * (1.0 - skyvis::kWgs84E2) + h) * std::sin(lat)};
+      const skyvis::Geodetic g = skyvis::ecef_to_geodetic(ecef);
+      CHECK(g.lat_rad == doctest::Approx(lat).epsilon(1e-12));
+      CHECK(std::fabs(g.height_m - h) < 1e-3);
+    }
+  }
+}

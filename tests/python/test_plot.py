@@ -10,7 +10,7 @@ import pytest
 from conftest import BUNDLED_LOG, SHARED
 
 import skyvis
-from skyvis.geodesy import geodetic_to_enu
+from skyvis.geodesy import ecef_to_geodetic, geodetic_to_ecef, geodetic_to_enu
 from skyvis.plot import (
     enu_errors,
     error_stats,
@@ -168,6 +168,17 @@ def test_enu_against_pymap3d():
     got = geodetic_to_enu(lat, lon, h, lat0, lon0, h0)
     want = np.column_stack(pm.geodetic2enu(lat, lon, h, lat0, lon0, h0))
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("lat", [89.0, 90.0, -90.0, -89.999999999])
+def test_ecef_to_geodetic_at_the_poles_against_pymap3d(lat):
+    # At a pole the height comes from z; its (1 − e²) term had no test (a mutation audit).
+    pm = pytest.importorskip("pymap3d")
+    for h in (0.0, 2500.0, -40.0):
+        ecef = np.array(pm.geodetic2ecef(lat, 20.0, h))
+        got = ecef_to_geodetic(ecef)
+        assert got[0] == pytest.approx(lat, abs=1e-9) and got[2] == pytest.approx(h, abs=1e-3)
+        np.testing.assert_allclose(geodetic_to_ecef(lat, 20.0, h), ecef, rtol=0, atol=1e-6)
 
 
 def test_enu_of_a_point_1km_north_along_the_meridian():
