@@ -288,3 +288,19 @@ def test_wls_ne_keeps_the_nlos_satellites_unless_the_los_fix_can_be_checked():
     assert all(e.solution["dof"] >= 1 for e in excluded)
     with pytest.raises(ValueError, match="wls_ne_max_pdop"):
         skyvis.Engine(wls_ne_max_pdop=0.0)
+
+
+def test_residual_norm_is_the_residual_over_its_epochs_robust_spread():
+    # features.hpp: residual_norm = |v| / max(1.4826 · median |v|, 0.5 m) over the epoch's
+    # residuals, the median here numpy's (a mutation audit found the even-count median
+    # unchecked). Both from the engine's own table, to its full float precision.
+    evens = 0
+    for e in skyvis.replay(BUNDLED_LOG):
+        if not e.fix:
+            continue
+        res = e.meas["residual_m"].astype(float)
+        have = np.isfinite(res)
+        evens += have.sum() % 2 == 0
+        scale = max(1.4826 * np.median(np.abs(res[have])), 0.5)
+        np.testing.assert_allclose(e.meas["residual_norm"][have], np.abs(res[have]) / scale, rtol=1e-5)
+    assert evens > 10
