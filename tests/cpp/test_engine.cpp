@@ -366,3 +366,63 @@ TEST_CASE("a_stopped_stream_discards_its_half_frame_and_pending_epoch_uncounted"
   engine->feed(d.data(), d.size(), inside);
   CHECK(inside.st == skyvis::Status::InvalidArgument);
 }
+
+namespace {
+Bytes rawx_frame(std::uint16_t week, double tow) {  // RXM-RAWX without measurements
+  Bytes p(16, 0);
+  std::memcpy(p.data(), &tow, 8);
+  std::memcpy(p.data() + 8, &week, 2);
+  p[13] = 1;  // version
+  return skyvis::test::make_frame(0x02, 0x15, p);
+}
+Bytes navpvt_frame(std::uint32_t itow_ms, std::int32_t lat_e7) {  // UBX-NAV-PVT, 92 bytes
+  Bytes p(92, 0);
+  std::memcpy(p.data(), &itow_ms, 4);
+  p[20] = 3;  // fixType 3D
+  p[21] = 1;  // gnssFixOK
+  std::memcpy(p.data() + 28, &lat_e7, 4);
+  return skyvis::test::make_frame(0x01, 0x07, p);
+}
+Bytes navsol_frame(std::uint32_t itow_ms) {  // UBX-NAV-SOL, 52 bytes: a point on the equator
+  Bytes p(52, 0);
+  std::memcpy(p.data(), &itow_ms, 4);
+  p[10] = 3;
+  const std::int32_t x_cm = 637813700;
+  std::memcpy(p.data() + 12, &x_cm, 4);
+  return skyvis::test::make_frame(0x01, 0x06, p);
+}
+Bytes eoe_frame(std::uint32_t itow_ms) {  // UBX-NAV-EOE
+  Bytes p(4, 0);
+  std::memcpy(p.data(), &itow_ms, 4);
+  return skyvis::test::make_frame(0x01, 0x61, p);
+}
+std::vector<skyvis::EpochResult> feed_frames(std::initializer_list<Bytes> frames) {
+  Bytes d;
+  for (const Bytes& f : frames) d.insert(d.end(), f.begin(), f.end());
+  return run(d, d.size());
+}
+}  // namespace
+
+TEST_CASE("the_receivers_fix_of_an_epoch_nav_pvt_over_nav_sol_across_the_week_and_past_a_stale_eoe") {
+  // Each case a mutant of engine.cpp passed every test with (a second mutation audit).
+  // NAV-PVT and NAV-SOL of one epoch: NAV-PVT's fix, whichever comes last.
+  auto e = feed_frames({rawx_frame(2300, 100.0), navpvt_frame(100000, 356000000), navsol_frame(100000),
+                        rawx_frame(2300, 101.0)});
+  REQUIRE(e.size() == 2);
+  CHECK(e[0].receiver.source == skyvis::ReceiverFix::Source::NavPvt);
+  CHECK(e[0].receiver.lat_deg == doctest::Approx(35.6));
+  e = feed_frames({rawx_frame(2300, 100.0), navsol_frame(100000), navpvt_frame(100000, 356000000),
+                   rawx_frame(2300, 101.0)});
+  CHECK(e[0].receiver.source == skyvis::ReceiverFix::Source::NavPvt);
+  // The week's last epoch: RAWX at 604799.999 s, its NAV-PVT stamped 0 ms of the next week.
+  e = feed_frames({rawx_frame(2300, 604799.999), navpvt_frame(0, 356000000), rawx_frame(2301, 1.0)});
+  REQUIRE(e.size() == 2);
+  CHECK(e[0].receiver.source == skyvis::ReceiverFix::Source::NavPvt);
+  CHECK(e[0].receiver.iTOW_ms == 0);
+  // A NAV-EOE of the epoch before (late) does not end this one: its NAV-PVT still joins it.
+  e = feed_frames({rawx_frame(2300, 101.0), eoe_frame(100000), navpvt_frame(101000, 356000000),
+                   eoe_frame(101000), rawx_frame(2300, 102.0)});
+  REQUIRE(e.size() == 2);
+  CHECK(e[0].receiver.source == skyvis::ReceiverFix::Source::NavPvt);
+  CHECK(e[0].receiver.iTOW_ms == 101000);
+}
