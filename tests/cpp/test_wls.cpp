@@ -219,6 +219,34 @@ TEST_CASE("RAIM detects and excludes a 200 m outlier; the solution returns to th
   }
 }
 
+TEST_CASE("RAIM stops at max_exclusions and keeps a degree of freedom") {
+  // Two mutants passed every test (a second mutation audit): excluding one past the limit,
+  // and excluding down to dof 0, where the reduced set could not be tested.
+  const Site s = manchester();
+  auto meas = make_meas(s, kSky);
+  meas[1].pseudorange_corrected_m += 300.0;
+  meas[6].pseudorange_corrected_m += 200.0;
+  for (const int limit : {0, 1, 2}) {
+    SolverConfig cfg;
+    cfg.max_exclusions = limit;
+    SolverResult r;
+    REQUIRE(solve_position(span_of(meas), cfg, kZero, r) == Status::Ok);
+    CHECK(r.excluded == limit);
+    CHECK(r.raim_passed == (limit == 2));
+  }
+  // One system, five satellites: four unknowns, dof 1. An outlier is detected, but excluding
+  // it would leave dof 0: it stays, and the test stays failed.
+  const std::vector<AzEl> five(kSky.begin(), kSky.begin() + 5);
+  auto single = make_meas(s, five);
+  single[2].pseudorange_corrected_m += 300.0;
+  SolverResult r;
+  REQUIRE(solve_position(span_of(single), SolverConfig{}, kZero, r) == Status::Ok);
+  CHECK(r.raim_tested);
+  CHECK_FALSE(r.raim_passed);
+  CHECK(r.excluded == 0);
+  CHECK(r.nsat_used == 5);
+}
+
 TEST_CASE("fewer measurements than unknowns: NotEnoughSatellites") {
   const Site s = manchester();
   const std::vector<AzEl> three = {{0, 60, 0}, {120, 30, 0}, {240, 45, 0}};
