@@ -208,6 +208,7 @@ def test_gsv_lists_every_satellite_above_the_horizon_with_its_values():
         sat("Galileo", 11, 250.2, 17.8, cn0=35.5),
         sat("BeiDou", 23, 123.4, 56.7, cn0=40.4),
         sat("GLONASS", 7, 300.0, 12.0, cn0=None, used=False, tracked=False),
+        sat("GLONASS", 9, 90.0, 0.0, cn0=None, used=False, tracked=False),  # on the horizon: in view
     ]
     r = record(sats=sats, nsat_used=5)
     parsed = parse_all(epoch_sentences(r))
@@ -216,6 +217,7 @@ def test_gsv_lists_every_satellite_above_the_horizon_with_its_values():
     in_view = [s for s in sats if s["el"] >= 0]
     assert sum(len(v) for v in table.values()) == len(in_view)
     assert 9 not in table["GP"]
+    assert 73 in table["GL"]  # GLONASS 9 at 0.0°
     assert len(of(parsed, "GSV")) == 2 + 1 + 1 + 1  # 6 GPS in view -> 2 sentences
     for s in in_view:
         svid = s["sv"] + 64 if s["gnss"] == "GLONASS" else s["sv"]

@@ -244,7 +244,7 @@ def test_nav_pvt_decodes_in_pyubx2():
     data = nav_pvt(138_487_999, 2026, 4, 13, 14, 27, 49, 999_000_000, 3, 0x01, 23,
                    139.7016385, 35.6580992, 84.123, 47.456, 1.234, 2.345,
                    vel_ned_m_s=(1.5, -2.25, 0.125), pdop=1.37, t_acc_ns=25, s_acc_m_s=0.21,
-                   head_acc_deg=12.5)
+                   head_acc_deg=12.5, head_veh_deg=271.5, mag_dec_deg=-7.25, mag_acc_deg=0.5)
     assert len(data) == 8 + 92
     m = parse(data)
     assert m.identity == "NAV-PVT"
@@ -258,6 +258,7 @@ def test_nav_pvt_decodes_in_pyubx2():
     assert (m.velN, m.velE, m.velD, m.gSpeed, m.sAcc) == (1_500, -2_250, 125, 2_704, 210)
     assert m.headMot == pytest.approx(math.degrees(math.atan2(-2.25, 1.5)) % 360, abs=1e-5)
     assert (m.headAcc, m.pDOP) == (pytest.approx(12.5), pytest.approx(1.37))
+    assert (m.headVeh, m.magDec, m.magAcc) == (pytest.approx(271.5), pytest.approx(-7.25), pytest.approx(0.5))
 
 
 def test_nav_pvt_from_gps_decodes_in_pyubx2_and_the_engine():

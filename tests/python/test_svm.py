@@ -60,6 +60,8 @@ def test_matches_sklearn(name: str, C: float) -> None:
     assert np.all(np.abs(d_ref[differ]) < 1e-3)
     n_ours, n_ref = ours.n_support_.sum(), ref.n_support_.sum()
     assert abs(int(n_ours) - int(n_ref)) <= max(3, 0.05 * n_ref)
+    # per class, in classes_ order (the sum alone passed with the classes swapped)
+    assert np.all(np.abs(ours.n_support_.astype(int) - ref.n_support_.astype(int)) <= max(3, 0.05 * n_ref))
     assert ours.intercept_[0] == pytest.approx(ref.intercept_[0], abs=1e-2 * scale)
 
 
