@@ -282,3 +282,16 @@ def test_malformed_tle_raises_one_line_value_error(tmp_path, text, fragment):
     msg = str(info.value)
     assert fragment in msg
     assert "\n" not in msg and msg.startswith(f"{p}:")
+
+
+def test_a_leo_direction_is_judged_against_the_sector_that_holds_it():
+    # Element i of a skymask is azimuth i + 1°, and a direction at (k − 1, k]° reads element
+    # k − 1: 90.0° exactly reads element 89 (the 90° ray), 90.5° element 90 (the 91° ray), 0°
+    # and 360° element 359. Found unpinned by a mutation audit (floor(az) passed).
+    from skyvis.sim.leo import los_above_skymask
+
+    mask = np.full(360, 10.0)
+    mask[90] = 60.0  # the 91° ray
+    mask[359] = 70.0  # the 360° ray (north)
+    got = los_above_skymask(mask, [90.0, 90.5, 91.0, 91.2, 0.0, 360.0, 359.5, 0.5], [30.0] * 8)
+    assert got.tolist() == [True, False, False, True, False, False, False, True]
