@@ -554,3 +554,12 @@ def test_height_swings_are_no_motion_given_the_vertical():
     assert [acc.update_position(base + 60.0 * east * (k > 0), up=up) for k in range(4)] == [False, False, False, True]
     with pytest.raises(ValueError, match="up"):
         acc.update_position(base, up=[0.0, 0.0, 0.0])
+
+
+def test_the_naive_baseline_takes_points_within_its_window_ends_included():
+    # Issue 6: "the midpoint between the highest NLOS and the lowest LOS elevation within
+    # ±15°": a point exactly 15° away counts (a mutation audit found `>=` passing).
+    mask = sm.estimate([100.0, 130.0], [40.0, 20.0], [True, False], method="naive")
+    assert mask[113] == 20.0  # 114°: the LOS point only, and no NLOS (0°)
+    assert mask[114] == 30.0  # 115°: both, each exactly 15° away
+    assert mask[115] == 55.0  # 116°: the NLOS point only, and no LOS (90°)
