@@ -158,9 +158,8 @@ TEST_CASE("the_combined_estimate_is_the_mean_of_the_spline_and_the_svm") {
 
 TEST_CASE("the_firmware_defaults_are_the_papers") {
   // The engine's Python side passes its own SPLINE_DEFAULTS; a firmware build takes these.
-  // Paper 000: 10° windows, 5 satellites, Table 2's 60° / 120° gaps with 85° virtual LOS
-  // satellites, k = 100 (eqs. 3–4), ele_bias 3° (eq. 7); the building default is skyvis' 5°
-  // (the Python defaults' too); paper 001: p ≥ 0.7.
+  // Paper 000: 10° windows, 5 satellites, Table 2's 60° / 120° gaps with 85° virtual LOS and 5°
+  // virtual NLOS satellites, k = 100 (eqs. 3–4), ele_bias 3° (eq. 7); paper 001: p ≥ 0.7.
   const SplineParams s;
   CHECK(s.window_deg == 10.0f);
   CHECK(s.min_selected == 5);

@@ -140,16 +140,18 @@ def test_ctrl_c_while_a_fifo_waits_for_its_writer_stops_at_once(tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
     proc = subprocess.Popen([*CLI, str(fifo), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
-    wchan, deadline = f"/proc/{proc.pid}/wchan", time.monotonic() + 60.0
+    wchan, deadline = f"/proc/{proc.pid}/wchan", time.monotonic() + 30.0
     while time.monotonic() < deadline and proc.poll() is None:  # until it blocks in the FIFO's open()
         try:
-            if open(wchan).read().strip() == "wait_for_partner":
-                break
+            with open(wchan) as f:
+                where = f.read().strip()
         except OSError:
-            pytest.skip("no /proc/PID/wchan to see the open() block")
+            where = "0"
+        if where == "wait_for_partner":
+            break
+        if where == "0" and time.monotonic() > deadline - 25.0:  # no wchan to read: 5 s must do
+            break
         time.sleep(0.05)
-    else:
-        time.sleep(3.0)  # a kernel that names it otherwise: give it time
     proc.send_signal(signal.SIGINT)
     try:
         out, err = proc.communicate(timeout=10)

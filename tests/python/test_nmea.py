@@ -208,7 +208,7 @@ def test_gsv_lists_every_satellite_above_the_horizon_with_its_values():
         sat("Galileo", 11, 250.2, 17.8, cn0=35.5),
         sat("BeiDou", 23, 123.4, 56.7, cn0=40.4),
         sat("GLONASS", 7, 300.0, 12.0, cn0=None, used=False, tracked=False),
-        sat("GLONASS", 9, 90.0, 0.0, cn0=None, used=False, tracked=False),  # on the horizon: in view
+        sat("GLONASS", 9, 90.0, 0.0, cn0=None, used=False, tracked=False),  # on the horizon: in view (nmea.py)
     ]
     r = record(sats=sats, nsat_used=5)
     parsed = parse_all(epoch_sentences(r))

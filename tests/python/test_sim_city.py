@@ -172,10 +172,9 @@ def test_sky_visibility_of_an_infinite_canyon():
 # --- brute-force ray marcher over Shibuya ----------------------------------------------------
 
 
-def outdoor_points(city, paths, n: int, seed: int) -> list:
+def outdoor_points(city, paths, n: int, rng) -> list:
     """n random points of the model's inner area that no footprint contains."""
     x0, y0, x1, y1 = city.extent_enu()
-    rng = np.random.default_rng(seed)
     points = []
     while len(points) < n:
         x, y = rng.uniform(x0 + 40, x1 - 40), rng.uniform(y0 + 40, y1 - 40)
@@ -205,7 +204,7 @@ def check_against_marcher(city, paths, x: float, y: float, az, elevation) -> int
 def test_skymask_matches_brute_force_marcher_at_random_shibuya_points(shibuya):
     paths = building_paths(shibuya)
     refined = sum(check_against_marcher(shibuya, paths, x, y, AZ_DEG, shibuya.skymask_enu(x, y, 1.5))
-                  for x, y in outdoor_points(shibuya, paths, 20, 20260517))
+                  for x, y in outdoor_points(shibuya, paths, 20, np.random.default_rng(20260517)))
     assert refined < 0.01 * 20 * 360  # grazing rays are rare, not a systematic disagreement
 
 
@@ -216,7 +215,7 @@ def test_skyline_matches_brute_force_marcher_between_whole_degrees(shibuya):
     missed an edge would put the skyline below the marcher's obstacle points."""
     paths = building_paths(shibuya)
     rng = np.random.default_rng(20261224)
-    for x, y in outdoor_points(shibuya, paths, 8, 20261224):
+    for x, y in outdoor_points(shibuya, paths, 8, rng):
         az = np.concatenate([rng.uniform(0.0, 360.0, 60), [0.0, 359.999999, 360.0, -0.5, 720.25]])
         sky = shibuya.skyline_enu(x, y, az, 1.5)
         horizon = shibuya.horizon_enu(x, y, 1.5)  # one horizon, asked twice, answers the same

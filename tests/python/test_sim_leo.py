@@ -285,7 +285,8 @@ def test_malformed_tle_raises_one_line_value_error(tmp_path, text, fragment):
 
 
 def test_a_leo_direction_is_judged_against_the_sector_that_holds_it():
-    # Element i of a skymask is azimuth i + 1°, and a direction at (k − 1, k]° reads element
+    # The simulator's rule for LEO truth (leo.py; the engine's mask_at interpolates instead):
+    # element i of a skymask is azimuth i + 1°, and a direction at (k − 1, k]° reads element
     # k − 1: 90.0° exactly reads element 89 (the 90° ray), 90.5° element 90 (the 91° ray), 0°
     # and 360° element 359. Found unpinned by a mutation audit (floor(az) passed).
     from skyvis.sim.leo import los_above_skymask

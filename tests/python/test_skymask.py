@@ -95,7 +95,7 @@ def test_svm_boundary_stands_where_its_points_are():
 def test_svm_boundary_between_mirrored_labels_is_their_mirror_plane(plane):
     # NLOS 3°, 9° and 20° below a plane, LOS as far above it, in every direction: the decision
     # changes sign on the plane, between two 1° samples of the read-out, whose zero it
-    # interpolates (a mutation audit found the interpolation mirrored in its cell, 0.5° off
+    # interpolates (a mutation audit found the interpolation mirrored in its cell, 0.4–0.5° off
     # here, passing every test).
     az = np.repeat(np.arange(0.0, 360.0, 8.0), 6)
     offset = np.tile([3.0, 9.0, 20.0, -3.0, -9.0, -20.0], 45)
@@ -558,7 +558,8 @@ def test_height_swings_are_no_motion_given_the_vertical():
 
 def test_the_naive_baseline_takes_points_within_its_window_ends_included():
     # Issue 6: "the midpoint between the highest NLOS and the lowest LOS elevation within
-    # ±15°": a point exactly 15° away counts (a mutation audit found `>=` passing).
+    # ±15°". skyvis reads "within" as inclusive, and takes 0° without NLOS and 90° without LOS
+    # (its convention, pinned here: a mutation audit found `>=` passing).
     mask = sm.estimate([100.0, 130.0], [40.0, 20.0], [True, False], method="naive")
     assert mask[113] == 20.0  # 114°: the LOS point only, and no NLOS (0°)
     assert mask[114] == 30.0  # 115°: both, each exactly 15° away

@@ -1,13 +1,21 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Paper 000's spline estimator rule by rule, against a reference written from the paper's text
-here: 10° selection windows (each azimuth in exactly one, [lo, lo + 10°)), Table 2's gap
-categories and virtual satellites, eqs. 3–4's weights, eq. 2 solved densely, eqs. 5–6 with
-w = 1. A mutation audit found the C++ could swap eqs. 3 and 4, put a window's edge in two
-windows, move Table 2's virtual points or its 85° default, and every test still passed.
+"""Paper 000's spline estimator rule by rule, against a reference written here from the paper's
+text and skyvis' documented reading of it: 10° selection windows (each azimuth in exactly one,
+[lo, lo + 10°)), Table 2's gap categories and virtual satellites, eqs. 3–4's weights, eq. 2
+solved densely, eq. 5 blended. A mutation audit found the C++ could swap eqs. 3 and 4, put a
+window's edge in two windows, move Table 2's virtual points or its 85° default, and every test
+still passed.
 
-Table 2 gives its categories as 0–60°, 60–120°, 120–360°, sharing their ends; skyvis reads a
-gap of exactly 60° as middle (it is not below the middle limit) and of exactly 120° as middle
-(not above the large limit)."""
+Where the paper leaves a choice open, the reference takes skyvis' (spline_estimator.hpp,
+DESIGN.md), so these are pinned as skyvis' reading, not as the paper's words:
+- Table 2 gives its categories as 0–60°, 60–120°, 120–360°, sharing their ends; a gap of exactly
+  60° or 120° is middle;
+- a middle gap's "two virtual satellites by linear interpolation" stand at ⅓ and ⅔ of it; a large
+  gap's default satellites stand one per window width, evenly;
+- windows start at 0°; p = 1e-5 (the paper tunes it "heuristically"); outlines clipped to 0–90°;
+- eq. 5 is normalised by w + 1/w (DESIGN.md), so the constant w = 1 (skyvis' default for eq. 6's
+  ratio) gives the midpoint (s + b) / 2.
+"""
 from __future__ import annotations
 
 import math
@@ -18,8 +26,8 @@ import pytest
 import skyvis.skymask as sm
 from test_skymask import dense_cyclic_spline
 
-# The paper's rules alone: no envelope passes, no rectification, no coverage-scaled gaps, no
-# dense-set settings (each beyond the paper, tested elsewhere).
+# Without skyvis' additions (envelope passes, coverage-scaled gaps, dense-set settings; tested
+# elsewhere) and without eq. 7's rectification, which the reference does not redo.
 PAPER_ONLY = dict(envelope_passes=0, rectify_iterations=0, gap_reference_coverage=0.0, dense_directions=0,
                   scene_weight=1.0)
 K, P, WINDOW, MIN_SELECTED, MIDDLE, LARGE = 100.0, 1e-5, 10.0, 5, 60.0, 120.0
@@ -66,7 +74,7 @@ def reference(az, el, los):
     building = outline(az, el, los, False)
     b = np.full(360, BUILDING_DEFAULT) if building is None else building[0]
     s = np.full(360, NO_SKY) if sky is None else sky[0]
-    return (s + b) / 2.0, sky, building  # eqs. 5–6, w = 1
+    return (s + b) / 2.0, sky, building  # eq. 5 normalised, w = 1
 
 
 def integer_sky(seed: int, n: int):
@@ -109,8 +117,8 @@ def test_a_window_edge_belongs_to_one_window():
 
 
 def test_the_defaults_are_the_papers():
-    # Paper 000: 10° windows, 5 satellites, Table 2's 60° / 120° with 85° (sky) and a low
-    # building default, k = 100 (eqs. 3–4), 3° ele_bias (eq. 7); paper 001: p ≥ 0.7.
+    # Paper 000: 10° windows, 5 satellites, Table 2's 60° / 120° with 85° (sky) and 5°
+    # (building) virtual satellites, k = 100 (eqs. 3–4), 3° ele_bias (eq. 7); paper 001: p ≥ 0.7.
     d = sm.SPLINE_DEFAULTS
     assert (d["window_deg"], d["min_selected"], d["middle_gap_deg"], d["large_gap_deg"]) == (10.0, 5, 60.0, 120.0)
     assert (d["sky_default_deg"], d["building_default_deg"], d["k"], d["ele_bias_deg"]) == (85.0, 5.0, 100.0, 3.0)
